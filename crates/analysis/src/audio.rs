@@ -1,0 +1,231 @@
+//! Audio input: any WAV (8/16/24/32-bit int, 32/64-bit float) or a symphonia-supported file,
+//! downmixed to mono `f32`, checked for the things that break DSP (no samples, NaN/Inf, absurd
+//! rates). Long files can be read block by block with [`AudioReader`] so memory stays bounded.
+
+mod decode;
+mod resample;
+mod wav;
+
+use crate::{Error, Result};
+use std::io::{Read, Seek};
+use std::path::{Path, PathBuf};
+
+pub use resample::{StreamResampler, resample};
+
+/// Lowest sample rate accepted. Below this no speech band survives.
+pub const MIN_SAMPLE_RATE: u32 = 4000;
+/// Highest sample rate accepted (768 kHz is the highest rate real converters offer).
+pub const MAX_SAMPLE_RATE: u32 = 768_000;
+
+/// Mono audio, samples nominally in `-1.0..=1.0` (clipping is kept as it is, not an error).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Audio {
+    pub samples: Vec<f32>,
+    pub sample_rate: u32,
+    /// Channels of the source before the downmix.
+    pub source_channels: u16,
+}
+
+impl Audio {
+    /// Wraps mono samples. Non-finite samples are an error here: an [`Audio`] is always finite.
+    pub fn new(samples: Vec<f32>, sample_rate: u32) -> Result<Self> {
+        check_rate(sample_rate).map_err(Error::Parameter)?;
+        if let Some(i) = samples.iter().position(|s| !s.is_finite()) {
+            return Err(Error::Parameter(format!(
+                "sample {i} is not a finite number ({})",
+                samples[i]
+            )));
+        }
+        Ok(Self { samples, sample_rate, source_channels: 1 })
+    }
+
+    /// Length in seconds.
+    pub fn duration_s(&self) -> f64 {
+        self.samples.len() as f64 / f64::from(self.sample_rate)
+    }
+
+    /// The same audio at another rate (identity when the rate already matches).
+    pub fn resampled(&self, rate: u32) -> Result<Audio> {
+        check_rate(rate).map_err(Error::Parameter)?;
+        Ok(Audio {
+            samples: resample(&self.samples, self.sample_rate, rate)?,
+            sample_rate: rate,
+            source_channels: self.source_channels,
+        })
+    }
+}
+
+pub(crate) fn check_rate(rate: u32) -> std::result::Result<(), String> {
+    if (MIN_SAMPLE_RATE..=MAX_SAMPLE_RATE).contains(&rate) {
+        Ok(())
+    } else {
+        Err(format!(
+            "sample rate {rate} Hz is outside {MIN_SAMPLE_RATE}..={MAX_SAMPLE_RATE} Hz"
+        ))
+    }
+}
+
+/// Reads a whole audio file as mono `f32`.
+///
+/// WAV goes through hound (int 8/16/24/32, float 32); everything else, and WAV variants hound
+/// does not read (64-bit float, extensible headers it rejects), through symphonia. Errors name the
+/// file: missing, empty, truncated, not audio, NaN/Inf samples, absurd sample rate.
+pub fn read_audio(path: &Path) -> Result<Audio> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.to_owned(), source })?;
+    decode_bytes(&bytes, path)
+}
+
+/// Decodes an in-memory file; `name` is used for messages and as the format hint.
+pub fn decode_bytes(bytes: &[u8], name: &Path) -> Result<Audio> {
+    let mut reader = AudioReader::from_bytes(std::sync::Arc::from(bytes), name)?;
+    let mut samples = Vec::new();
+    while let Some(block) = reader.next_block(1 << 16)? {
+        samples.extend_from_slice(&block);
+    }
+    if samples.is_empty() {
+        return Err(audio_err(name, "contains no audio samples"));
+    }
+    Ok(Audio { samples, sample_rate: reader.sample_rate(), source_channels: reader.channels() })
+}
+
+/// Shared bytes that a `Cursor` can read from.
+struct ArcBytes(std::sync::Arc<[u8]>);
+impl AsRef<[u8]> for ArcBytes {
+    fn as_ref(&self) -> &[u8] {
+        &self.0
+    }
+}
+
+pub(crate) fn audio_err(path: &Path, message: impl Into<String>) -> Error {
+    Error::Audio { path: path.to_owned(), message: message.into() }
+}
+
+/// Something that can be both read and seeked (a file or a cursor).
+pub trait MediaSource: Read + Seek + Send + Sync {}
+impl<T: Read + Seek + Send + Sync> MediaSource for T {}
+
+enum Inner {
+    Wav(wav::WavBlocks),
+    Other(decode::Decoded),
+}
+
+/// Streaming reader: mono `f32` blocks from a file, without loading it whole.
+pub struct AudioReader {
+    inner: Inner,
+    path: PathBuf,
+    /// Samples already returned (mono frames), for error positions.
+    position: u64,
+}
+
+impl AudioReader {
+    /// Opens a file for block-wise reading.
+    pub fn open(path: &Path) -> Result<Self> {
+        let owned = path.to_owned();
+        Self::open_with(
+            move || {
+                let f = std::fs::File::open(&owned)?;
+                Ok(Box::new(std::io::BufReader::new(f)) as Box<dyn MediaSource>)
+            },
+            path,
+        )
+    }
+
+    /// Reads from memory; `name` is used in messages and as the format hint.
+    pub fn from_bytes(bytes: std::sync::Arc<[u8]>, name: &Path) -> Result<Self> {
+        Self::open_with(
+            move || Ok(Box::new(std::io::Cursor::new(ArcBytes(bytes.clone()))) as Box<dyn MediaSource>),
+            name,
+        )
+    }
+
+    /// `open` may be called twice: hound gets the first try at a RIFF/WAVE file, symphonia the
+    /// second (hound cannot give its source back).
+    fn open_with(
+        open: impl Fn() -> std::io::Result<Box<dyn MediaSource>>,
+        name: &Path,
+    ) -> Result<Self> {
+        let io = |source| Error::Io { path: name.to_owned(), source };
+        let mut source = open().map_err(io)?;
+        let mut magic = [0u8; 12];
+        let n = read_up_to(&mut source, &mut magic).map_err(io)?;
+        if n == 0 {
+            return Err(audio_err(name, "file is empty"));
+        }
+        let is_riff = n >= 12 && &magic[0..4] == b"RIFF" && &magic[8..12] == b"WAVE";
+        let inner = if is_riff {
+            match wav::WavBlocks::new(open().map_err(io)?) {
+                Ok(w) => Inner::Wav(w),
+                // hound rejects some valid WAVs (64-bit float, odd extensible headers):
+                // symphonia reads those; report hound's reason if neither can.
+                Err(hound_msg) => match decode::Decoded::new(open().map_err(io)?, name) {
+                    Ok(d) => Inner::Other(d),
+                    Err(_) => return Err(audio_err(name, hound_msg)),
+                },
+            }
+        } else {
+            Inner::Other(decode::Decoded::new(open().map_err(io)?, name)?)
+        };
+        let r = Self { inner, path: name.to_owned(), position: 0 };
+        check_rate(r.sample_rate()).map_err(|m| audio_err(name, m))?;
+        Ok(r)
+    }
+
+    /// Sample rate of the file.
+    pub fn sample_rate(&self) -> u32 {
+        match &self.inner {
+            Inner::Wav(w) => w.sample_rate,
+            Inner::Other(d) => d.sample_rate,
+        }
+    }
+
+    /// Channel count before the downmix.
+    pub fn channels(&self) -> u16 {
+        match &self.inner {
+            Inner::Wav(w) => w.channels,
+            Inner::Other(d) => d.channels,
+        }
+    }
+
+    /// Up to `max` mono samples; `None` at the end of the file. A block is never empty.
+    pub fn next_block(&mut self, max: usize) -> Result<Option<Vec<f32>>> {
+        let max = max.max(1);
+        let block = match &mut self.inner {
+            Inner::Wav(w) => w.next_block(max, &self.path)?,
+            Inner::Other(d) => d.next_block(max, &self.path)?,
+        };
+        if let Some(b) = &block {
+            if let Some(i) = b.iter().position(|s| !s.is_finite()) {
+                let t = (self.position + i as u64) as f64 / f64::from(self.sample_rate());
+                return Err(audio_err(
+                    &self.path,
+                    format!("sample at {t:.4} s is not a finite number ({})", b[i]),
+                ));
+            }
+            self.position += b.len() as u64;
+        }
+        Ok(block)
+    }
+}
+
+fn read_up_to<R: Read>(r: &mut R, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut n = 0;
+    while n < buf.len() {
+        match r.read(&mut buf[n..]) {
+            Ok(0) => break,
+            Ok(k) => n += k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(n)
+}
+
+/// Averages interleaved frames into mono.
+pub(crate) fn downmix_into(interleaved: &[f32], channels: usize, out: &mut Vec<f32>) {
+    if channels <= 1 {
+        out.extend_from_slice(interleaved);
+        return;
+    }
+    let inv = 1.0 / channels as f32;
+    out.extend(interleaved.chunks_exact(channels).map(|f| f.iter().sum::<f32>() * inv));
+}

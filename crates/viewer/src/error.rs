@@ -1,0 +1,55 @@
+//! The viewer's error type.
+
+use std::path::PathBuf;
+
+/// Result alias for the viewer crate.
+pub type Result<T, E = ViewerError> = std::result::Result<T, E>;
+
+/// Everything that can go wrong in the viewer. Messages name the file and the problem in one line,
+/// so the UI can show them as they are.
+#[derive(Debug, thiserror::Error)]
+pub enum ViewerError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The project file is not valid JSON or not a kuchipaku project.
+    #[error("{path}: not a valid kuchipaku project: {message}")]
+    ProjectFormat { path: PathBuf, message: String },
+    /// The project was written by a newer kuchipaku; it is never overwritten.
+    #[error(
+        "{path}: project version {found} is newer than this kuchipaku understands (up to {supported}); \
+         it was opened read-only and will not be overwritten"
+    )]
+    FutureVersion {
+        path: PathBuf,
+        found: u32,
+        supported: u32,
+    },
+    /// The project on disk must not be written (future version, or opened read-only).
+    #[error("{path}: refusing to overwrite a project this kuchipaku cannot read")]
+    ReadOnly { path: PathBuf },
+    /// Audio could not be read or decoded.
+    #[error("{path}: cannot use audio: {message}")]
+    Audio { path: PathBuf, message: String },
+    /// A mapping, face, alignment or other input file is unusable.
+    #[error("{path}: {message}")]
+    Input { path: PathBuf, message: String },
+    /// The window or GPU could not be started (no display, no adapter).
+    #[error("cannot start the viewer window: {0}")]
+    Window(String),
+    /// Export failed.
+    #[error("export to {path}: {message}")]
+    Export { path: PathBuf, message: String },
+}
+
+impl ViewerError {
+    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Self::Io {
+            path: path.into(),
+            source,
+        }
+    }
+}

@@ -1,0 +1,229 @@
+//! `kuchipaku analyze`: audio → mouth-shape track (JSON or CSV), one file or thousands.
+
+use super::CliError;
+use indicatif::{ProgressBar, ProgressStyle};
+use kuchipaku::analysis::Track;
+use kuchipaku::analysis::calibration::Calibration;
+use kuchipaku::analysis::pipeline::{self, AnalyzeOptions};
+use kuchipaku::output::write_atomic;
+use rayon::prelude::*;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+/// Audio file extensions picked up when a folder is given.
+const AUDIO_EXTENSIONS: [&str; 6] = ["wav", "wave", "flac", "mp3", "ogg", "oga"];
+/// Alignment file extensions looked up beside each audio file when `--alignment` is a folder.
+const ALIGNMENT_EXTENSIONS: [&str; 6] = ["lab", "TextGrid", "textgrid", "log", "tsv", "json"];
+
+/// Analyse speech into mouth-shape weights per animation frame.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "Examples:\n  \
+kuchipaku analyze assets/sample/spk1_s01.wav --fps 30 -o line.json\n  \
+kuchipaku analyze line.wav --calibration speaker.json --alignment line.lab --fps 100 -o line.csv\n  \
+kuchipaku analyze voices/ --alignment labels/ --calibration speaker.json -o tracks/")]
+pub struct Args {
+    /// Audio files or folders of audio files.
+    #[arg(required = true)]
+    pub audio: Vec<PathBuf>,
+    /// Animation frames per second (window length and hop follow it).
+    #[arg(long, default_value_t = 30.0)]
+    pub fps: f64,
+    /// Speaker calibration from `kuchipaku calibrate`.
+    #[arg(long)]
+    pub calibration: Option<PathBuf>,
+    /// Forced-alignment file (Julius .lab or -palign log, HTK, TextGrid, Rhubarb); for several
+    /// inputs, a folder holding `<audio name>.<ext>` for each.
+    #[arg(long)]
+    pub alignment: Option<PathBuf>,
+    /// TextGrid tier to read phones from (default: `phones`, else the first interval tier).
+    #[arg(long)]
+    pub tier: Option<String>,
+    /// Visual lead in milliseconds: transitions start this much before the sound (bounded so
+    /// each phone keeps its centre).
+    #[arg(long)]
+    pub lead_ms: Option<f64>,
+    /// Pure time shift of the whole track in milliseconds (positive = picture earlier).
+    #[arg(long)]
+    pub shift_ms: Option<f64>,
+    /// Also reduce to the fewest keyframes with every frame within this weight error.
+    #[arg(long)]
+    pub max_error: Option<f32>,
+    /// Take Julius timings at face value (no zero-strip repair, no late-bias correction).
+    #[arg(long)]
+    pub no_julius_fix: bool,
+    /// Output file (`.json` or `.csv`); with several inputs, a folder.
+    #[arg(short = 'o', long = "output")]
+    pub output: PathBuf,
+    /// Output format for a folder of results.
+    #[arg(long, value_parser = ["json", "csv"], default_value = "json")]
+    pub format: String,
+}
+
+pub fn run(args: Args) -> Result<(), CliError> {
+    if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 1000.0) {
+        return Err(CliError::Usage(format!(
+            "--fps {} is out of range (0 < fps ≤ 1000)",
+            args.fps
+        )));
+    }
+    let calibration = args
+        .calibration
+        .as_deref()
+        .map(Calibration::load)
+        .transpose()?;
+    let inputs = collect_inputs(&args.audio)?;
+    let batch = inputs.len() > 1 || args.audio.iter().any(|p| p.is_dir());
+    let options = |audio: &Path| -> Result<AnalyzeOptions, CliError> {
+        let mut o = AnalyzeOptions {
+            fps: args.fps,
+            calibration: calibration.clone(),
+            calibration_path: args.calibration.clone(),
+            alignment: alignment_for(audio, args.alignment.as_deref(), batch)?,
+            tier: args.tier.clone(),
+            max_error: args.max_error,
+            julius_fix: !args.no_julius_fix,
+            ..AnalyzeOptions::default()
+        };
+        if let Some(l) = args.lead_ms {
+            o.timing.lead_ms = l;
+        }
+        if let Some(s) = args.shift_ms {
+            o.timing.shift_ms = s;
+        }
+        Ok(o)
+    };
+
+    if !batch {
+        let audio = &inputs[0];
+        let track = pipeline::analyze(audio, &options(audio)?)?;
+        return write_track(&track, &args.output);
+    }
+
+    std::fs::create_dir_all(&args.output).map_err(CliError::io(&args.output))?;
+    let bar = if std::io::stderr().is_terminal() {
+        let b = ProgressBar::new(inputs.len() as u64);
+        b.set_style(
+            ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed_precise} eta {eta} {msg}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+    let failed: usize = inputs
+        .par_iter()
+        .map(|audio| {
+            let out = args.output.join(format!(
+                "{}.{}",
+                audio.file_stem().unwrap_or_default().to_string_lossy(),
+                args.format
+            ));
+            let result = options(audio)
+                .and_then(|o| pipeline::analyze(audio, &o).map_err(CliError::from))
+                .and_then(|t| write_track(&t, &out));
+            bar.inc(1);
+            match result {
+                Ok(()) => 0,
+                Err(e) => {
+                    bar.suspend(|| eprintln!("kuchipaku: {e}"));
+                    1
+                }
+            }
+        })
+        .sum();
+    bar.finish_and_clear();
+    eprintln!(
+        "analysed {} of {} files into {}",
+        inputs.len() - failed,
+        inputs.len(),
+        args.output.display()
+    );
+    if failed > 0 {
+        return Err(CliError::Batch {
+            failed,
+            total: inputs.len(),
+        });
+    }
+    Ok(())
+}
+
+/// Expands folders into their audio files (sorted, not recursive).
+fn collect_inputs(paths: &[PathBuf]) -> Result<Vec<PathBuf>, CliError> {
+    let mut out = Vec::new();
+    for p in paths {
+        if p.is_dir() {
+            let mut files: Vec<PathBuf> = std::fs::read_dir(p)
+                .map_err(CliError::io(p))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|f| {
+                    f.extension().is_some_and(|x| {
+                        AUDIO_EXTENSIONS
+                            .iter()
+                            .any(|a| x.to_string_lossy().eq_ignore_ascii_case(a))
+                    })
+                })
+                .collect();
+            files.sort();
+            if files.is_empty() {
+                return Err(CliError::Usage(format!(
+                    "{}: no audio files (.wav, .flac, .mp3, .ogg) in this folder",
+                    p.display()
+                )));
+            }
+            out.extend(files);
+        } else {
+            out.push(p.clone());
+        }
+    }
+    Ok(out)
+}
+
+/// The alignment file for one audio file: the file given, or `<stem>.<ext>` in a given folder.
+fn alignment_for(
+    audio: &Path,
+    alignment: Option<&Path>,
+    batch: bool,
+) -> Result<Option<PathBuf>, CliError> {
+    let Some(a) = alignment else { return Ok(None) };
+    if !a.is_dir() {
+        if batch {
+            return Err(CliError::Usage(format!(
+                "{}: with several audio files, --alignment must be a folder",
+                a.display()
+            )));
+        }
+        return Ok(Some(a.to_path_buf()));
+    }
+    let stem = audio.file_stem().unwrap_or_default().to_string_lossy();
+    ALIGNMENT_EXTENSIONS
+        .iter()
+        .map(|ext| a.join(format!("{stem}.{ext}")))
+        .find(|p| p.is_file())
+        .map(Some)
+        .ok_or_else(|| {
+            CliError::Usage(format!(
+                "{}: no alignment for {} in this folder (looked for {stem}.lab, .TextGrid, …)",
+                a.display(),
+                audio.display()
+            ))
+        })
+}
+
+/// Writes a track as JSON or CSV by the output's extension.
+fn write_track(track: &Track, out: &Path) -> Result<(), CliError> {
+    let ext = out
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    match ext.as_str() {
+        "csv" => write_atomic(out, |w| track.write_csv(w)),
+        "json" => write_atomic(out, |w| w.write_all(track.to_json().as_bytes())),
+        _ => {
+            return Err(CliError::Usage(format!(
+                "{}: the output must end in .json or .csv",
+                out.display()
+            )));
+        }
+    }
+    .map_err(CliError::io(out))
+}

@@ -1,0 +1,27 @@
+//! `kuchipaku julius-prep`: inputs that Julius can neither drift on nor silently cut.
+
+use super::CliError;
+use kuchipaku::analysis::julius;
+use std::path::PathBuf;
+
+/// Prepare audio and transcript for the Julius segmentation-kit.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "Example:\n  kuchipaku julius-prep line.wav line.txt -o julius_in/\n\n\
+Writes a WAV whose exact-zero runs are dithered by ±1 LSB (Julius deletes runs of ≥ 16 zero samples\n\
+and shifts every later time) and a transcript split into lines of at most 255 phones (Julius silently\n\
+cuts longer lines).")]
+pub struct Args {
+    /// The audio file.
+    pub audio: PathBuf,
+    /// The hiragana transcript (the kit's .txt).
+    pub transcript: PathBuf,
+    /// Output folder.
+    #[arg(short = 'o', long = "output")]
+    pub output: PathBuf,
+}
+
+pub fn run(args: Args) -> Result<(), CliError> {
+    let report = julius::julius_prep(&args.audio, &args.transcript, &args.output)?;
+    eprintln!("{report}");
+    Ok(())
+}

@@ -1,0 +1,100 @@
+//! `kuchipaku render`: headless renders of the posed face, GPU (lavapipe in CI) or CPU twin.
+
+use super::CliError;
+use super::face::FaceArgs;
+use kuchipaku::morph::render::{RenderOptions, render_frames};
+use kuchipaku::output::write_atomic;
+use std::path::PathBuf;
+
+/// Render frames of the face speaking to PNG.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "Examples:\n  \
+kuchipaku render --face assets/face/ict_face_arkit.glb --track line.json --frame 40 -o f.png\n  \
+kuchipaku render --face assets/face/ict_face_arkit.glb --track line.json --frames 0..90 -o frames/\n\n\
+Frames are animation frames of the track (0-based; A..B excludes B). Needs a Vulkan or GL adapter:\n\
+on a machine without a GPU install Mesa's lavapipe (Debian: apt-get install mesa-vulkan-drivers).")]
+pub struct Args {
+    #[command(flatten)]
+    pub face: FaceArgs,
+    /// One frame to render.
+    #[arg(long, conflicts_with = "frames", required_unless_present = "frames")]
+    pub frame: Option<usize>,
+    /// A range of frames `A..B` (B excluded) rendered into a folder as `frame_NNNNN.png`.
+    #[arg(long)]
+    pub frames: Option<String>,
+    /// Image size `WxH`.
+    #[arg(long, default_value = "512x512")]
+    pub size: String,
+    /// Blend on the CPU reference path instead of the GPU compute shader.
+    #[arg(long)]
+    pub cpu: bool,
+    /// Output PNG (one frame) or folder (a range).
+    #[arg(short = 'o', long = "output")]
+    pub output: PathBuf,
+}
+
+pub fn run(args: Args) -> Result<(), CliError> {
+    let (w, h) = parse_size(&args.size)?;
+    let posed = args.face.load()?;
+    let frames: Vec<usize> = match (&args.frame, &args.frames) {
+        (Some(n), _) => vec![*n],
+        (None, Some(r)) => parse_range(r)?.collect(),
+        (None, None) => return Err(CliError::Usage("give --frame N or --frames A..B".into())),
+    };
+    if let Some(&bad) = frames.iter().find(|&&n| n >= posed.track.len()) {
+        return Err(CliError::Usage(format!(
+            "{}: frame {bad} is past the track's last frame {}",
+            args.face.track.display(),
+            posed.track.len().saturating_sub(1)
+        )));
+    }
+    let weights: Vec<Vec<f32>> = frames.iter().map(|&n| posed.weights(n)).collect();
+    let opts = RenderOptions {
+        width: w,
+        height: h,
+        use_cpu: args.cpu,
+        ..RenderOptions::default()
+    };
+    let images = render_frames(&posed.face, &weights, &opts)?;
+    if args.frame.is_some() {
+        let img = &images[0];
+        return save_png(img, &args.output);
+    }
+    std::fs::create_dir_all(&args.output).map_err(CliError::io(&args.output))?;
+    for (img, n) in images.iter().zip(&frames) {
+        save_png(img, &args.output.join(format!("frame_{n:05}.png")))?;
+    }
+    Ok(())
+}
+
+fn save_png(img: &image::RgbaImage, out: &std::path::Path) -> Result<(), CliError> {
+    write_atomic(out, |w| {
+        let mut buf = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut buf, image::ImageFormat::Png)
+            .map_err(std::io::Error::other)?;
+        w.write_all(buf.get_ref())
+    })
+    .map_err(CliError::io(out))
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), CliError> {
+    let bad = || CliError::Usage(format!("--size {s}: expected WxH, e.g. 512x512 (16 to 8192)"));
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let w: u32 = w.trim().parse().map_err(|_| bad())?;
+    let h: u32 = h.trim().parse().map_err(|_| bad())?;
+    if !(16..=8192).contains(&w) || !(16..=8192).contains(&h) {
+        return Err(bad());
+    }
+    Ok((w, h))
+}
+
+fn parse_range(s: &str) -> Result<std::ops::Range<usize>, CliError> {
+    let bad = || CliError::Usage(format!("--frames {s}: expected A..B with A < B, e.g. 0..90"));
+    let (a, b) = s.split_once("..").ok_or_else(bad)?;
+    let a: usize = a.trim().parse().map_err(|_| bad())?;
+    let b: usize = b.trim().parse().map_err(|_| bad())?;
+    if a >= b {
+        return Err(bad());
+    }
+    Ok(a..b)
+}

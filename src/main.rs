@@ -1,0 +1,17 @@
+//! The `kuchipaku` command line. Each subcommand lives in `cli/<name>.rs`.
+
+mod cli;
+
+use clap::Parser;
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let args = cli::Cli::parse();
+    match cli::run(args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("kuchipaku: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
