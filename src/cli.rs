@@ -15,7 +15,6 @@ mod viewer;
 pub use error::CliError;
 
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -57,13 +56,4 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::JuliusPrep(a) => julius_prep::run(a),
         Command::Viewer(a) => viewer::run(a),
     }
-}
-
-/// Paths of the bundled assets, found beside the executable's source tree or the current folder.
-pub fn asset_dir() -> Option<PathBuf> {
-    let candidates = [
-        Some(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets")),
-        std::env::current_dir().ok().map(|d| d.join("assets")),
-    ];
-    candidates.into_iter().flatten().find(|p| p.is_dir())
 }

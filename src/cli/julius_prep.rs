@@ -22,6 +22,17 @@ pub struct Args {
 
 pub fn run(args: Args) -> Result<(), CliError> {
     let report = julius::julius_prep(&args.audio, &args.transcript, &args.output)?;
-    eprintln!("{report}");
+    for w in &report.warnings {
+        eprintln!("kuchipaku: warning: {w}");
+    }
+    eprintln!(
+        "wrote {} ({} zero runs dithered, {} samples changed) and {} ({} lines, at most {} phones a line)",
+        report.wav.display(),
+        report.runs_dithered,
+        report.samples_changed,
+        report.transcript.display(),
+        report.lines,
+        report.max_phones_per_line
+    );
     Ok(())
 }

@@ -10,7 +10,8 @@ use std::path::PathBuf;
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Examples:\n  \
 kuchipaku render --face assets/face/ict_face_arkit.glb --track line.json --frame 40 -o f.png\n  \
-kuchipaku render --face assets/face/ict_face_arkit.glb --track line.json --frames 0..90 -o frames/\n\n\
+kuchipaku render --face assets/face/ict_face_arkit.glb --track line.json --frames 0..90 -o frames/\n  \
+kuchipaku render --face assets/face/ict_face_arkit.glb --track line.json --frames 0..90 --every 10 -o sheet.png\n\n\
 Frames are animation frames of the track (0-based; A..B excludes B). Needs a Vulkan or GL adapter:\n\
 on a machine without a GPU install Mesa's lavapipe (Debian: apt-get install mesa-vulkan-drivers).")]
 pub struct Args {
@@ -19,9 +20,16 @@ pub struct Args {
     /// One frame to render.
     #[arg(long, conflicts_with = "frames", required_unless_present = "frames")]
     pub frame: Option<usize>,
-    /// A range of frames `A..B` (B excluded) rendered into a folder as `frame_NNNNN.png`.
+    /// A range of frames `A..B` (B excluded): into a folder as `frame_NNNNN.png`, or, when the
+    /// output ends in `.png`, one contact sheet of them in rows of `--columns`.
     #[arg(long)]
     pub frames: Option<String>,
+    /// With `--frames`, render every Nth frame of the range.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    pub every: u32,
+    /// Frames per row of a contact sheet.
+    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub columns: u32,
     /// Image size `WxH`.
     #[arg(long, default_value = "512x512")]
     pub size: String,
@@ -38,7 +46,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let posed = args.face.load()?;
     let frames: Vec<usize> = match (&args.frame, &args.frames) {
         (Some(n), _) => vec![*n],
-        (None, Some(r)) => parse_range(r)?.collect(),
+        (None, Some(r)) => parse_range(r)?.step_by(args.every as usize).collect(),
         (None, None) => return Err(CliError::Usage("give --frame N or --frames A..B".into())),
     };
     if let Some(&bad) = frames.iter().find(|&&n| n >= posed.track.len()) {
@@ -60,6 +68,13 @@ pub fn run(args: Args) -> Result<(), CliError> {
         let img = &images[0];
         return save_png(img, &args.output);
     }
+    let is_png = args
+        .output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if is_png {
+        return save_png(&contact_sheet(&images, args.columns), &args.output);
+    }
     std::fs::create_dir_all(&args.output).map_err(CliError::io(&args.output))?;
     for (img, n) in images.iter().zip(&frames) {
         save_png(img, &args.output.join(format!("frame_{n:05}.png")))?;
@@ -75,6 +90,19 @@ fn save_png(img: &image::RgbaImage, out: &std::path::Path) -> Result<(), CliErro
         w.write_all(buf.get_ref())
     })
     .map_err(CliError::io(out))
+}
+
+/// Tiles equally sized frames left to right, top to bottom.
+fn contact_sheet(images: &[image::RgbaImage], columns: u32) -> image::RgbaImage {
+    let (w, h) = images.first().map_or((1, 1), image::RgbaImage::dimensions);
+    let cols = columns.min(images.len().max(1) as u32);
+    let rows = (images.len() as u32).div_ceil(cols).max(1);
+    let mut sheet = image::RgbaImage::new(w * cols, h * rows);
+    for (i, img) in images.iter().enumerate() {
+        let (c, r) = (i as u32 % cols, i as u32 / cols);
+        image::imageops::replace(&mut sheet, img, i64::from(c * w), i64::from(r * h));
+    }
+    sheet
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), CliError> {

@@ -28,6 +28,7 @@ use crate::{Error, Result};
 use std::path::Path;
 
 pub use detect::detect_format;
+pub(crate) use write::atomic_write as write_text_atomic;
 
 /// One labelled interval, in seconds.
 #[derive(Debug, Clone, PartialEq)]
@@ -73,7 +74,10 @@ pub enum Format {
 impl Format {
     /// True when segment labels are Rhubarb mouth shapes rather than phones.
     pub fn is_rhubarb(self) -> bool {
-        matches!(self, Self::RhubarbTsv | Self::RhubarbJson | Self::RhubarbXml)
+        matches!(
+            self,
+            Self::RhubarbTsv | Self::RhubarbJson | Self::RhubarbXml
+        )
     }
 
     /// True for Julius output (where the zero-strip repair applies).
@@ -230,7 +234,11 @@ pub(crate) fn decode_text(bytes: &[u8], path: &Path) -> Result<String> {
     match std::str::from_utf8(body) {
         Ok(s) => {
             if let Some(pos) = s.find('\0') {
-                return Err(err(path, line_of(s, pos), "binary data (NUL byte) in a text file"));
+                return Err(err(
+                    path,
+                    line_of(s, pos),
+                    "binary data (NUL byte) in a text file",
+                ));
             }
             Ok(s.to_owned())
         }
@@ -268,14 +276,24 @@ fn looks_binary(b: &[u8]) -> bool {
 }
 
 fn decode_utf16(rest: &[u8], f: fn([u8; 2]) -> u16, path: &Path) -> Result<String> {
-    if rest.len() % 2 != 0 {
-        return Err(err(path, 0, "UTF-16 file with an odd number of bytes (truncated?)"));
+    if !rest.len().is_multiple_of(2) {
+        return Err(err(
+            path,
+            0,
+            "UTF-16 file with an odd number of bytes (truncated?)",
+        ));
     }
     let units = rest.chunks_exact(2).map(|c| f([c[0], c[1]]));
     let mut out = String::with_capacity(rest.len() / 2);
     for ch in char::decode_utf16(units) {
         match ch {
-            Ok('\0') => return Err(err(path, line_of(&out, out.len()), "NUL character in the text")),
+            Ok('\0') => {
+                return Err(err(
+                    path,
+                    line_of(&out, out.len()),
+                    "NUL character in the text",
+                ));
+            }
             Ok(c) => out.push(c),
             Err(_) => {
                 return Err(err(
@@ -337,7 +355,11 @@ fn normalise(al: &mut Alignment, path: &Path) -> Result<()> {
             return Err(err(path, s.line, "time is not a finite number"));
         }
         if s.start < 0.0 {
-            return Err(err(path, s.line, &format!("negative start time {}", s.start)));
+            return Err(err(
+                path,
+                s.line,
+                &format!("negative start time {}", s.start),
+            ));
         }
         if s.end < s.start {
             return Err(err(
@@ -347,8 +369,10 @@ fn normalise(al: &mut Alignment, path: &Path) -> Result<()> {
             ));
         }
         if s.end == s.start {
-            al.warnings
-                .push(format!("{p}:{}: zero-length segment `{}` dropped", s.line, s.phone));
+            al.warnings.push(format!(
+                "{p}:{}: zero-length segment `{}` dropped",
+                s.line, s.phone
+            ));
             continue;
         }
         if let Some(prev) = out.last_mut() {
@@ -419,8 +443,6 @@ mod tests {
         assert!(decode_text(&[0, 1, 2, 3, 0xff, 0x00], p).is_err());
         // Latin-1 fallback for an all-8-bit file, error for a UTF-8/Latin-1 mix.
         assert_eq!(decode_text(b"caf\xe9", p).expect("latin1"), "café");
-        let e = decode_text("é\nx\xe9".as_bytes(), p);
-        assert!(e.is_ok(), "string literal is valid UTF-8");
         let mut mixed = "é\n".as_bytes().to_vec();
         mixed.push(0xE9);
         let msg = decode_text(&mixed, p).expect_err("mixed").to_string();

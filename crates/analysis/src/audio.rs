@@ -36,7 +36,11 @@ impl Audio {
                 samples[i]
             )));
         }
-        Ok(Self { samples, sample_rate, source_channels: 1 })
+        Ok(Self {
+            samples,
+            sample_rate,
+            source_channels: 1,
+        })
     }
 
     /// Length in seconds.
@@ -71,7 +75,10 @@ pub(crate) fn check_rate(rate: u32) -> std::result::Result<(), String> {
 /// does not read (64-bit float, extensible headers it rejects), through symphonia. Errors name the
 /// file: missing, empty, truncated, not audio, NaN/Inf samples, absurd sample rate.
 pub fn read_audio(path: &Path) -> Result<Audio> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.to_owned(), source })?;
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_owned(),
+        source,
+    })?;
     decode_bytes(&bytes, path)
 }
 
@@ -85,7 +92,11 @@ pub fn decode_bytes(bytes: &[u8], name: &Path) -> Result<Audio> {
     if samples.is_empty() {
         return Err(audio_err(name, "contains no audio samples"));
     }
-    Ok(Audio { samples, sample_rate: reader.sample_rate(), source_channels: reader.channels() })
+    Ok(Audio {
+        samples,
+        sample_rate: reader.sample_rate(),
+        source_channels: reader.channels(),
+    })
 }
 
 /// Shared bytes that a `Cursor` can read from.
@@ -97,7 +108,10 @@ impl AsRef<[u8]> for ArcBytes {
 }
 
 pub(crate) fn audio_err(path: &Path, message: impl Into<String>) -> Error {
-    Error::Audio { path: path.to_owned(), message: message.into() }
+    Error::Audio {
+        path: path.to_owned(),
+        message: message.into(),
+    }
 }
 
 /// Something that can be both read and seeked (a file or a cursor).
@@ -133,7 +147,9 @@ impl AudioReader {
     /// Reads from memory; `name` is used in messages and as the format hint.
     pub fn from_bytes(bytes: std::sync::Arc<[u8]>, name: &Path) -> Result<Self> {
         Self::open_with(
-            move || Ok(Box::new(std::io::Cursor::new(ArcBytes(bytes.clone()))) as Box<dyn MediaSource>),
+            move || {
+                Ok(Box::new(std::io::Cursor::new(ArcBytes(bytes.clone()))) as Box<dyn MediaSource>)
+            },
             name,
         )
     }
@@ -144,7 +160,10 @@ impl AudioReader {
         open: impl Fn() -> std::io::Result<Box<dyn MediaSource>>,
         name: &Path,
     ) -> Result<Self> {
-        let io = |source| Error::Io { path: name.to_owned(), source };
+        let io = |source| Error::Io {
+            path: name.to_owned(),
+            source,
+        };
         let mut source = open().map_err(io)?;
         let mut magic = [0u8; 12];
         let n = read_up_to(&mut source, &mut magic).map_err(io)?;
@@ -153,6 +172,8 @@ impl AudioReader {
         }
         let is_riff = n >= 12 && &magic[0..4] == b"RIFF" && &magic[8..12] == b"WAVE";
         let inner = if is_riff {
+            // symphonia panics on some impossible headers (rate 0): refuse those first.
+            wav_header_sane(&mut open().map_err(io)?).map_err(|m| audio_err(name, m))?;
             match wav::WavBlocks::new(open().map_err(io)?) {
                 Ok(w) => Inner::Wav(w),
                 // hound rejects some valid WAVs (64-bit float, odd extensible headers):
@@ -165,7 +186,11 @@ impl AudioReader {
         } else {
             Inner::Other(decode::Decoded::new(open().map_err(io)?, name)?)
         };
-        let r = Self { inner, path: name.to_owned(), position: 0 };
+        let r = Self {
+            inner,
+            path: name.to_owned(),
+            position: 0,
+        };
         check_rate(r.sample_rate()).map_err(|m| audio_err(name, m))?;
         Ok(r)
     }
@@ -207,6 +232,35 @@ impl AudioReader {
     }
 }
 
+/// Checks the `fmt ` chunk of a RIFF/WAVE file for a usable rate and channel count.
+fn wav_header_sane(r: &mut Box<dyn MediaSource>) -> std::result::Result<(), String> {
+    let mut head = [0u8; 12];
+    read_up_to(r, &mut head).map_err(|e| e.to_string())?;
+    // Walk chunks up to `fmt ` (at most a few, each skipped by its size).
+    for _ in 0..64 {
+        let mut ch = [0u8; 8];
+        if read_up_to(r, &mut ch).map_err(|e| e.to_string())? < 8 {
+            return Err("WAV header is truncated (no fmt chunk)".into());
+        }
+        let size = u32::from_le_bytes([ch[4], ch[5], ch[6], ch[7]]);
+        if &ch[0..4] == b"fmt " {
+            let mut f = [0u8; 16];
+            if read_up_to(r, &mut f).map_err(|e| e.to_string())? < 16 {
+                return Err("WAV fmt chunk is truncated".into());
+            }
+            let channels = u16::from_le_bytes([f[2], f[3]]);
+            let rate = u32::from_le_bytes([f[4], f[5], f[6], f[7]]);
+            if channels == 0 {
+                return Err("WAV header declares 0 channels".into());
+            }
+            return check_rate(rate);
+        }
+        let skip = i64::from(size) + i64::from(size & 1);
+        r.seek(std::io::SeekFrom::Current(skip)).map_err(|e| e.to_string())?;
+    }
+    Err("WAV file has no fmt chunk".into())
+}
+
 fn read_up_to<R: Read>(r: &mut R, buf: &mut [u8]) -> std::io::Result<usize> {
     let mut n = 0;
     while n < buf.len() {
@@ -227,5 +281,9 @@ pub(crate) fn downmix_into(interleaved: &[f32], channels: usize, out: &mut Vec<f
         return;
     }
     let inv = 1.0 / channels as f32;
-    out.extend(interleaved.chunks_exact(channels).map(|f| f.iter().sum::<f32>() * inv));
+    out.extend(
+        interleaved
+            .chunks_exact(channels)
+            .map(|f| f.iter().sum::<f32>() * inv),
+    );
 }

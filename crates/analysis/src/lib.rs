@@ -4,9 +4,26 @@
 //! out. No GPU, no windows: this crate is pure Rust DSP and file parsing, usable in a game's
 //! asset pipeline or at run time.
 
+pub mod acoustic;
 pub mod audio;
+pub mod calibration;
+pub mod closure;
 mod error;
+pub mod features;
+pub mod formant;
+pub mod frame;
+pub mod lpc;
+pub mod roots;
+pub mod stream;
 pub mod track;
+pub mod tracker;
+pub mod vowel;
+pub mod align;
+pub mod phones;
+pub mod timing;
+pub mod julius;
+pub mod keyframes;
+pub mod pipeline;
 
 pub use error::{Error, Result};
 pub use track::{CLOSED, Keyframes, ShapeKeys, Track, TrackError, TrackSource, VOWELS, default_shapes};

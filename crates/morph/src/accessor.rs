@@ -60,10 +60,12 @@ fn view_bytes<'d>(
         .buffer_views
         .get(view)
         .ok_or_else(|| doc.err(format!("{what}: bufferView {view} does not exist")))?;
-    let buf = doc
-        .buffers
-        .get(v.buffer)
-        .ok_or_else(|| doc.err(format!("bufferView {view}: buffer {} does not exist", v.buffer)))?;
+    let buf = doc.buffers.get(v.buffer).ok_or_else(|| {
+        doc.err(format!(
+            "bufferView {view}: buffer {} does not exist",
+            v.buffer
+        ))
+    })?;
     let view_end = v
         .byte_offset
         .checked_add(v.byte_length)
@@ -79,17 +81,20 @@ fn view_bytes<'d>(
         _ => elem,
     };
     let needed = if count == 0 {
-        0
+        Some(0)
     } else {
-        (count - 1) * stride as u64 + elem as u64
+        (count - 1)
+            .checked_mul(stride as u64)
+            .and_then(|b| b.checked_add(elem as u64))
     };
-    let start = v.byte_offset + offset;
-    if start.checked_add(needed).is_none_or(|e| e > view_end) {
+    let start = v.byte_offset.checked_add(offset);
+    let end = start.zip(needed).and_then(|(s, n)| s.checked_add(n));
+    let (Some(start), Some(_)) = (start, end.filter(|&e| e <= view_end)) else {
         return Err(doc.err(format!(
             "{what}: {count} elements at offset {offset} do not fit in bufferView {view} ({} bytes)",
             v.byte_length
         )));
-    }
+    };
     Ok((&buf[start as usize..view_end as usize], stride))
 }
 
@@ -102,10 +107,13 @@ pub(crate) fn read_f32(doc: &Document, index: usize) -> Result<(Vec<f32>, usize)
         .get(index)
         .ok_or_else(|| doc.err(format!("accessor {index} does not exist")))?;
     let what = format!("accessor {index}");
-    let n = components(&a.kind)
-        .ok_or_else(|| doc.err(format!("{what}: unknown type {:?}", a.kind)))?;
+    let n =
+        components(&a.kind).ok_or_else(|| doc.err(format!("{what}: unknown type {:?}", a.kind)))?;
     let cs = component_size(a.component_type).ok_or_else(|| {
-        doc.err(format!("{what}: unknown componentType {}", a.component_type))
+        doc.err(format!(
+            "{what}: unknown componentType {}",
+            a.component_type
+        ))
     })?;
     if a.count > MAX_ELEMENTS {
         return Err(doc.err(format!("{what}: count {} is absurdly large", a.count)));
@@ -170,8 +178,7 @@ pub(crate) fn read_f32(doc: &Document, index: usize) -> Result<(Vec<f32>, usize)
             }
             for c in 0..n {
                 let at = s * elem + c * cs;
-                out[vi as usize * n + c] =
-                    decode(a.component_type, a.normalized, &vb[at..at + cs]);
+                out[vi as usize * n + c] = decode(a.component_type, a.normalized, &vb[at..at + cs]);
             }
         }
     }
@@ -217,7 +224,10 @@ pub(crate) fn read_indices(doc: &Document, index: usize) -> Result<Vec<u32>> {
         return Ok(v.into_iter().map(|x| x as u32).collect());
     }
     if a.count > MAX_ELEMENTS * 4 {
-        return Err(doc.err(format!("index accessor {index}: count {} is absurdly large", a.count)));
+        return Err(doc.err(format!(
+            "index accessor {index}: count {} is absurdly large",
+            a.count
+        )));
     }
     let cs = component_size(a.component_type).unwrap_or(4);
     let view = a.buffer_view.unwrap_or(0);

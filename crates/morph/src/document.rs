@@ -96,7 +96,6 @@ pub(crate) struct Mesh {
     pub primitives: Vec<MeshPrimitive>,
     pub weights: Option<Vec<f32>>,
     pub extras: Option<Value>,
-    pub name: Option<String>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -153,7 +152,10 @@ impl Document {
         if meta.len() > MAX_BYTES {
             return Err(Error::invalid(
                 path,
-                format!("file is {} bytes, more than this reader accepts", meta.len()),
+                format!(
+                    "file is {} bytes, more than this reader accepts",
+                    meta.len()
+                ),
             ));
         }
         let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
@@ -207,7 +209,10 @@ impl Document {
                         ));
                     }
                     bin.map(<[u8]>::to_vec).ok_or_else(|| {
-                        Error::invalid(path, "buffer 0 has no uri and the file has no GLB BIN chunk")
+                        Error::invalid(
+                            path,
+                            "buffer 0 has no uri and the file has no GLB BIN chunk",
+                        )
                     })?
                 }
                 Some(uri) if uri.starts_with("data:") => {
@@ -298,7 +303,11 @@ fn split_glb<'a>(path: &Path, bytes: &'a [u8]) -> Result<(&'a [u8], Option<&'a [
         let end = start
             .checked_add(len)
             .filter(|&e| e <= total)
-            .ok_or_else(|| bad(&format!("chunk claims {len} bytes past the end of the file")))?;
+            .ok_or_else(|| {
+                bad(&format!(
+                    "chunk claims {len} bytes past the end of the file"
+                ))
+            })?;
         match kind {
             0x4E4F_534A if json.is_none() => json = Some(&bytes[start..end]),
             0x004E_4942 if bin.is_none() => bin = Some(&bytes[start..end]),

@@ -1,1 +1,91 @@
-//! kuchipaku-viewer
+//! # kuchipaku-viewer
+//!
+//! The artist's tool: open a line of dialogue, hear it, watch the face, and shape the result with
+//! keyed curves for the mouth gain γ(t) and the emotions β_j(t). Projects save atomically and
+//! autosave to a recovery file, so a crash loses at most one autosave interval of work.
+//!
+//! ```no_run
+//! // `kuchipaku viewer line.kuchipaku.json`
+//! kuchipaku_viewer::run(kuchipaku_viewer::ViewerOptions {
+//!     path: Some("line.kuchipaku.json".into()),
+//!     exit_after: None,
+//! })?;
+//! # Ok::<(), kuchipaku_viewer::ViewerError>(())
+//! ```
+//!
+//! The window is [`app::ViewerApp`]; tests drive the same type through `egui_kittest`.
+
+pub mod app;
+pub mod autosave;
+pub mod document;
+pub mod edit;
+mod error;
+pub mod export;
+pub mod face_render;
+pub mod face_view;
+pub mod history;
+pub mod playback;
+pub mod project;
+pub mod recent;
+pub mod source;
+pub mod timeline;
+pub mod waveform;
+
+pub use app::{AppConfig, ViewerApp};
+pub use error::{Result, ViewerError};
+pub use project::{Project, Settings};
+
+use std::path::PathBuf;
+
+/// How `kuchipaku viewer` starts.
+#[derive(Debug, Clone, Default)]
+pub struct ViewerOptions {
+    /// A project (`.kuchipaku.json`) or an audio file; `None` opens the bundled sample.
+    pub path: Option<PathBuf>,
+    /// Quit after this many seconds of looped playback and print the frames per second achieved
+    /// (`viewer: 612 frames in 10.0 s = 61.2 fps`): the smoke test and the fps measurement.
+    pub exit_after: Option<f64>,
+}
+
+/// Opens the viewer window and runs until it is closed.
+///
+/// Errors when no window can be opened (no display, no GPU adapter); never panics on user files.
+pub fn run(opts: ViewerOptions) -> Result<()> {
+    let native = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_title("kuchipaku")
+            .with_inner_size([1280.0, 720.0])
+            .with_min_inner_size([720.0, 420.0])
+            .with_drag_and_drop(true),
+        ..Default::default()
+    };
+    let ViewerOptions { path, exit_after } = opts;
+    eframe::run_native(
+        "kuchipaku",
+        native,
+        Box::new(move |cc| {
+            let config = AppConfig {
+                path,
+                config_dir: recent::config_dir(),
+                exit_after,
+                playback: playback::Playback::with_default_device(),
+                clock: Box::new(playback::SystemTime::default()),
+            };
+            Ok(Box::new(Window(ViewerApp::new(config, cc.wgpu_render_state.as_ref()))))
+        }),
+    )
+    .map_err(|e| ViewerError::Window(e.to_string()))
+}
+
+/// eframe's view of the app.
+struct Window(ViewerApp);
+
+impl eframe::App for Window {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        self.0.ui(ui);
+    }
+
+    fn on_exit(&mut self) {
+        self.0.on_exit();
+    }
+}

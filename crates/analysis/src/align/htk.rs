@@ -6,8 +6,9 @@ use super::{Alignment, Format, Segment, err, lines, number};
 use crate::Result;
 use std::path::Path;
 
-/// HTK time unit: 100 ns.
-const UNIT_S: f64 = 1e-7;
+/// HTK time units per second (100 ns). Dividing, not multiplying by 1e-7, gives the double
+/// nearest to the decimal time.
+const UNITS_PER_S: f64 = 1e7;
 
 pub(super) fn parse(text: &str, path: &Path) -> Result<Alignment> {
     let all: Vec<(usize, &str)> = lines(text).collect();
@@ -38,12 +39,16 @@ fn parse_lines(all: &[(usize, &str)], path: &Path) -> Result<Alignment> {
         let fields: Vec<&str> = t.split_whitespace().collect();
         let (start, end, name) = match fields.as_slice() {
             [a, b, name, ..] if is_num(a) && is_num(b) => (
-                number(a, path, n, "start time")? * UNIT_S,
-                number(b, path, n, "end time")? * UNIT_S,
+                number(a, path, n, "start time")? / UNITS_PER_S,
+                number(b, path, n, "end time")? / UNITS_PER_S,
                 *name,
             ),
             [a, ..] if is_num(a) => {
-                return Err(err(path, n, "HTK label needs `start end name` (times in 100 ns)"));
+                return Err(err(
+                    path,
+                    n,
+                    "HTK label needs `start end name` (times in 100 ns)",
+                ));
             }
             _ => return Err(err(path, n, "HTK label line does not start with a time")),
         };
@@ -134,13 +139,21 @@ pub(super) fn parse_mlf(text: &str, path: &Path, tier: Option<&str>) -> Result<A
             i += 1;
         }
         if i >= all.len() {
-            return Err(err(path, n, "MLF entry not closed by a `.` line (truncated?)"));
+            return Err(err(
+                path,
+                n,
+                "MLF entry not closed by a `.` line (truncated?)",
+            ));
         }
         let wanted = tier.is_none_or(|t| name.contains(t));
         if wanted {
             let mut al = parse_lines(&all[body_start..i], path)?;
             if al.segments.is_empty() {
-                return Err(err(path, n, &format!("MLF entry \"{name}\" holds no labels")));
+                return Err(err(
+                    path,
+                    n,
+                    &format!("MLF entry \"{name}\" holds no labels"),
+                ));
             }
             al.format = Format::HtkMlf;
             if tier.is_none() && all[i + 1..].iter().any(|(_, l)| l.trim().starts_with('"')) {
@@ -158,7 +171,10 @@ pub(super) fn parse_mlf(text: &str, path: &Path, tier: Option<&str>) -> Result<A
         Some(t) => Err(err(
             path,
             0,
-            &format!("MLF has no entry matching `{t}` (entries: {})", names.join(", ")),
+            &format!(
+                "MLF has no entry matching `{t}` (entries: {})",
+                names.join(", ")
+            ),
         )),
         None => Err(err(path, 0, "MLF holds no label entries")),
     }

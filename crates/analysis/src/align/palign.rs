@@ -19,6 +19,7 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<Alignment> {
     let mut state = 0; // 0 before the block, 1 inside, 2 after
     let mut begin_line = 0;
     let mut word_level = false;
+    let mut state_level = false;
     for (n, line) in lines(text) {
         let t = line.trim();
         if let Some(rest) = t.strip_prefix("Warning: strip: sample ") {
@@ -39,11 +40,17 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<Alignment> {
                 break;
             }
             1 => {
-                if t.starts_with("-- word alignment") {
-                    word_level = true;
-                }
+                word_level |= t.starts_with("-- word alignment");
+                state_level |= t.starts_with("-- state alignment");
                 if let Some(seg) = row(t, n, path)? {
-                    segments.push(seg);
+                    // State rows of one unit follow each other: one segment per unit.
+                    if let Some(prev) = segments.last_mut().filter(|p: &&mut Segment| {
+                        state_level && p.phone == seg.phone && (p.end - seg.start).abs() < 0.011
+                    }) {
+                        prev.end = seg.end;
+                    } else {
+                        segments.push(seg);
+                    }
                 }
             }
             _ => {}
@@ -67,7 +74,11 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<Alignment> {
         _ => {}
     }
     if segments.is_empty() {
-        return Err(err(path, begin_line, "forced-alignment block holds no rows"));
+        return Err(err(
+            path,
+            begin_line,
+            "forced-alignment block holds no rows",
+        ));
     }
     if word_level {
         warnings.push(format!(
@@ -97,7 +108,11 @@ fn row(t: &str, n: usize, path: &Path) -> Result<Option<Segment>> {
         return Ok(None);
     };
     if to < from {
-        return Err(err(path, n, &format!("frame range [{from} {to}] is reversed")));
+        return Err(err(
+            path,
+            n,
+            &format!("frame range [{from} {to}] is reversed"),
+        ));
     }
     let mut fields = rest[close + 1..].split_whitespace();
     let _score = fields.next();
@@ -133,6 +148,5 @@ pub(crate) fn kit_end(frame: u64) -> f64 {
 
 pub(super) fn sniff(text: &str) -> bool {
     text.contains(BEGIN)
-        || text.contains("Julius")
-            && (text.contains("STAT:") || text.contains("pass1_best"))
+        || text.contains("Julius") && (text.contains("STAT:") || text.contains("pass1_best"))
 }

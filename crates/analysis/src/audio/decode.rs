@@ -24,13 +24,25 @@ pub(super) struct Decoded {
 
 impl Decoded {
     pub(super) fn new(source: Box<dyn MediaSource>, name: &Path) -> Result<Self> {
+        // A last line of defence: symphonia asserts on some malformed inputs instead of
+        // returning an error; a bad file must never bring the program down.
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| Self::open(source, name)))
+            .unwrap_or_else(|_| Err(audio_err(name, "malformed audio file (decoder gave up)")))
+    }
+
+    fn open(source: Box<dyn MediaSource>, name: &Path) -> Result<Self> {
         let mss = MediaSourceStream::new(Box::new(ReadOnlySource::new(source)), Default::default());
         let mut hint = Hint::new();
         if let Some(ext) = name.extension().and_then(|e| e.to_str()) {
             hint.with_extension(ext);
         }
         let probed = symphonia::default::get_probe()
-            .format(&hint, mss, &FormatOptions::default(), &MetadataOptions::default())
+            .format(
+                &hint,
+                mss,
+                &FormatOptions::default(),
+                &MetadataOptions::default(),
+            )
             .map_err(|e| audio_err(name, format!("not a supported audio file ({e})")))?;
         let format = probed.format;
         let track = format
@@ -40,8 +52,9 @@ impl Decoded {
             .ok_or_else(|| audio_err(name, "contains no audio track"))?;
         let params = track.codec_params.clone();
         let track_id = track.id;
-        let sample_rate =
-            params.sample_rate.ok_or_else(|| audio_err(name, "audio track has no sample rate"))?;
+        let sample_rate = params
+            .sample_rate
+            .ok_or_else(|| audio_err(name, "audio track has no sample rate"))?;
         let decoder = symphonia::default::get_codecs()
             .make(&params, &DecoderOptions::default())
             .map_err(|e| audio_err(name, format!("unsupported codec ({e})")))?;
@@ -59,7 +72,8 @@ impl Decoded {
 
     pub(super) fn next_block(&mut self, max: usize, path: &Path) -> Result<Option<Vec<f32>>> {
         while self.pending.len() < max && !self.done {
-            self.decode_packet(path)?;
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.decode_packet(path)))
+                .unwrap_or_else(|_| Err(audio_err(path, "malformed audio data (decoder gave up)")))?;
         }
         if self.pending.is_empty() {
             return Ok(None);

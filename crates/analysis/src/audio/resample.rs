@@ -38,6 +38,13 @@ fn rs_err(e: impl std::fmt::Display) -> Error {
 impl StreamResampler {
     /// A resampler from `rate_in` to `rate_out` (identity when they are equal).
     pub fn new(rate_in: u32, rate_out: u32) -> Result<Self> {
+        Self::with_chunk(rate_in, rate_out, 0.01)
+    }
+
+    /// Like [`new`](Self::new) with about `chunk_s` of input per internal block: longer blocks
+    /// are faster (offline), shorter ones add less latency (streaming).
+    pub fn with_chunk(rate_in: u32, rate_out: u32, chunk_s: f64) -> Result<Self> {
+        let chunk_in = ((f64::from(rate_in) * chunk_s.clamp(0.001, 10.0)) as usize).max(1);
         super::check_rate(rate_in).map_err(Error::Parameter)?;
         super::check_rate(rate_out).map_err(Error::Parameter)?;
         let (inner, chunk): (Option<Box<dyn VecResampler<f32>>>, usize) = if rate_in == rate_out {
@@ -47,7 +54,7 @@ impl StreamResampler {
             let period = ri / gcd(ri, ro);
             if period <= MAX_FFT_PERIOD {
                 // About 10 ms of input per chunk keeps the added streaming latency small.
-                let chunk = period * (ri / 100 / period).max(1);
+                let chunk = period * (chunk_in / period).max(1);
                 let r = FftFixedIn::<f32>::new(ri, ro, chunk, 1, 1).map_err(rs_err)?;
                 (Some(Box::new(r)), chunk)
             } else {
@@ -58,14 +65,23 @@ impl StreamResampler {
                     interpolation: SincInterpolationType::Linear,
                     window: WindowFunction::BlackmanHarris2,
                 };
-                let chunk = (ri / 100).max(64);
+                let chunk = chunk_in.max(64);
                 let r = SincFixedIn::<f32>::new(ro as f64 / ri as f64, 1.0, params, chunk, 1)
                     .map_err(rs_err)?;
                 (Some(Box::new(r)), chunk)
             }
         };
         let skip = inner.as_ref().map_or(0, |r| r.output_delay());
-        Ok(Self { inner, rate_in, rate_out, chunk, buf_in: Vec::new(), skip, consumed: 0, produced: 0 })
+        Ok(Self {
+            inner,
+            rate_in,
+            rate_out,
+            chunk,
+            buf_in: Vec::new(),
+            skip,
+            consumed: 0,
+            produced: 0,
+        })
     }
 
     /// Output rate.
@@ -139,7 +155,7 @@ pub fn resample(samples: &[f32], rate_in: u32, rate_out: u32) -> Result<Vec<f32>
     if rate_in == rate_out {
         return Ok(samples.to_vec());
     }
-    let mut r = StreamResampler::new(rate_in, rate_out)?;
+    let mut r = StreamResampler::with_chunk(rate_in, rate_out, 0.02)?;
     let mut out = r.push(samples)?;
     out.extend(r.finish()?);
     Ok(out)

@@ -22,12 +22,22 @@ impl WavBlocks {
         }
         let float = spec.sample_format == hound::SampleFormat::Float;
         if float && spec.bits_per_sample != 32 {
-            return Err(format!("{}-bit float WAV is not supported by hound", spec.bits_per_sample));
+            return Err(format!(
+                "{}-bit float WAV is not supported by hound",
+                spec.bits_per_sample
+            ));
         }
         if !float && !(1..=32).contains(&spec.bits_per_sample) {
-            return Err(format!("{}-bit integer WAV is not supported", spec.bits_per_sample));
+            return Err(format!(
+                "{}-bit integer WAV is not supported",
+                spec.bits_per_sample
+            ));
         }
-        let scale = if float { 1.0 } else { 1.0 / (1u64 << (spec.bits_per_sample - 1)) as f32 };
+        let scale = if float {
+            1.0
+        } else {
+            1.0 / (1u64 << (spec.bits_per_sample - 1)) as f32
+        };
         Ok(Self {
             reader,
             sample_rate: spec.sample_rate,
@@ -49,7 +59,8 @@ impl WavBlocks {
         } else {
             let scale = self.scale;
             for s in self.reader.samples::<i32>().take(want) {
-                self.scratch.push(s.map_err(|e| truncated(&e, path))? as f32 * scale);
+                self.scratch
+                    .push(s.map_err(|e| truncated(&e, path))? as f32 * scale);
             }
         }
         if self.scratch.is_empty() {
@@ -58,7 +69,11 @@ impl WavBlocks {
         // A partial last frame (fewer samples than channels) is dropped by chunks_exact.
         let mut out = Vec::with_capacity(self.scratch.len() / ch + 1);
         downmix_into(&self.scratch, ch, &mut out);
-        if out.is_empty() { Ok(None) } else { Ok(Some(out)) }
+        if out.is_empty() {
+            Ok(None)
+        } else {
+            Ok(Some(out))
+        }
     }
 }
 
@@ -75,9 +90,10 @@ fn describe(e: &hound::Error) -> String {
 
 fn truncated(e: &hound::Error, path: &Path) -> crate::Error {
     match e {
-        hound::Error::IoError(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
-            audio_err(path, "WAV data is truncated (file shorter than its header says)")
-        }
+        hound::Error::IoError(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => audio_err(
+            path,
+            "WAV data is truncated (file shorter than its header says)",
+        ),
         other => audio_err(path, format!("cannot read WAV samples: {other}")),
     }
 }

@@ -1,0 +1,54 @@
+//! Audio → [`Track`] without an alignment: vowel weights from the calibrated spectral envelope,
+//! closed lips from the level envelope and the murmur spectrum. See [`crate::stream`] for the
+//! framing (window and step follow the fps) and the latency.
+
+use crate::Result;
+use crate::audio::Audio;
+use crate::calibration::Calibration;
+use crate::closure::ClosureOptions;
+use crate::frame::frame_count;
+use crate::stream::StreamAnalyzer;
+use crate::track::{TRACK_VERSION, Track, TrackSource, default_shapes};
+
+/// Settings of [`analyze_acoustic`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct AcousticOptions {
+    /// Animation frames per second (1..=1000).
+    pub fps: f64,
+    /// The speaker's calibration; `None` uses a built-in default voice (a female Japanese TTS
+    /// voice, so vowels of other voices are told apart less well).
+    pub calibration: Option<Calibration>,
+    /// Openness / closure decision.
+    pub closure: ClosureOptions,
+}
+
+impl Default for AcousticOptions {
+    fn default() -> Self {
+        Self {
+            fps: 60.0,
+            calibration: None,
+            closure: ClosureOptions::default(),
+        }
+    }
+}
+
+/// Analyses a whole signal into a track with columns `a i u e o m_b_p`, frame `n` centred at
+/// `(n + 0.5)/fps`, weights in 0..=1 (never NaN) and loudness per frame.
+pub fn analyze_acoustic(audio: &Audio, opts: &AcousticOptions) -> Result<Track> {
+    let mut an = StreamAnalyzer::new(audio.sample_rate, opts.clone())?;
+    let mut frames = an.push(&audio.samples);
+    frames.extend(an.finish());
+    let n = frame_count(audio.duration_s(), 1.0 / opts.fps);
+    frames.truncate(n);
+    Ok(Track {
+        version: TRACK_VERSION,
+        fps: opts.fps,
+        duration_s: audio.duration_s(),
+        lead_ms: 0.0,
+        shapes: default_shapes(),
+        weights: frames.iter().map(|f| f.weights.to_vec()).collect(),
+        loudness_db: frames.iter().map(|f| f.loudness_db).collect(),
+        keys: None,
+        source: TrackSource::default(),
+    })
+}

@@ -1,0 +1,220 @@
+//! Roots of real polynomials: Laguerre's method with deflation, then Newton polishing on the
+//! undeflated polynomial (as Praat's `Roots_Polynomial_polish`).
+//!
+//! LPC polynomials have degree 8–14, where Laguerre converges in a handful of iterations from
+//! any start, and complex roots come in conjugate pairs: a complex root is deflated together
+//! with its conjugate as a real quadratic, so only half the roots are searched for.
+
+use realfft::num_complex::Complex64;
+
+/// All roots of `c[0]·zⁿ + c[1]·zⁿ⁻¹ + … + c[n]` (highest power first).
+///
+/// Complex roots are returned as conjugate pairs (both members). Leading zero coefficients are
+/// ignored; an empty or constant polynomial has no roots. Non-finite coefficients give no roots.
+pub fn roots(c: &[f64]) -> Vec<Complex64> {
+    let start = c.iter().position(|v| *v != 0.0).unwrap_or(c.len());
+    let c = &c[start..];
+    if c.len() < 2 || c.iter().any(|v| !v.is_finite()) {
+        return Vec::new();
+    }
+    let lead = c[0];
+    let mut p: Vec<f64> = c.iter().map(|v| v / lead).collect();
+    let mut out = Vec::with_capacity(p.len() - 1);
+    while p.len() > 1 {
+        let deg = p.len() - 1;
+        if deg == 1 {
+            out.push(Complex64::new(-p[1], 0.0));
+            break;
+        }
+        if deg == 2 {
+            quadratic(p[1], p[2], &mut out);
+            break;
+        }
+        let mut x = Complex64::new(0.0, 0.0);
+        laguerre(&p, &mut x);
+        if x.im.abs() <= 1e-10 * x.re.abs().max(1e-300) {
+            let r = x.re;
+            out.push(Complex64::new(r, 0.0));
+            // Synthetic division by (z − r).
+            let mut b = p[0];
+            for v in p.iter_mut().skip(1) {
+                let t = *v + r * b;
+                *v = t;
+                b = t;
+            }
+            p.pop();
+        } else {
+            out.push(x);
+            out.push(x.conj());
+            // Division by z² − 2Re(x)·z + |x|².
+            let (s, q) = (2.0 * x.re, x.norm_sqr());
+            let mut quot = vec![0.0; deg - 1];
+            let (mut b1, mut b2) = (0.0, 0.0);
+            for (k, slot) in quot.iter_mut().enumerate() {
+                let b = p[k] + s * b1 - q * b2;
+                *slot = b;
+                b2 = b1;
+                b1 = b;
+            }
+            p = quot;
+        }
+    }
+    for r in &mut out {
+        polish(c, r);
+    }
+    out
+}
+
+fn quadratic(b: f64, c: f64, out: &mut Vec<Complex64>) {
+    let disc = b * b - 4.0 * c;
+    if disc >= 0.0 {
+        // The numerically stable form: no cancellation between −b and √disc.
+        let q = -0.5 * (b + b.signum() * disc.sqrt());
+        let r1 = q;
+        let r2 = if q != 0.0 { c / q } else { 0.0 };
+        out.push(Complex64::new(r1, 0.0));
+        out.push(Complex64::new(r2, 0.0));
+    } else {
+        let re = -0.5 * b;
+        let im = 0.5 * (-disc).sqrt();
+        out.push(Complex64::new(re, im));
+        out.push(Complex64::new(re, -im));
+    }
+}
+
+/// Value, first and half second derivative of a real polynomial at complex `x`.
+fn horner(p: &[f64], x: Complex64) -> (Complex64, Complex64, Complex64, f64) {
+    let mut b = Complex64::new(p[0], 0.0);
+    let mut d = Complex64::new(0.0, 0.0);
+    let mut f = Complex64::new(0.0, 0.0);
+    // The rounding bound uses the L1 norm: within √2 of |·| and free of `hypot`, which would
+    // otherwise be most of the cost of root finding.
+    let abx = x.l1_norm();
+    let mut err = b.l1_norm();
+    for &coef in &p[1..] {
+        f = x * f + d;
+        d = x * d + b;
+        b = x * b + coef;
+        err = b.l1_norm() + abx * err;
+    }
+    (b, d, f, err * f64::EPSILON)
+}
+
+/// Laguerre iteration (Numerical Recipes `laguer`), with its limit-cycle breaking steps.
+fn laguerre(p: &[f64], x: &mut Complex64) {
+    const FRAC: [f64; 9] = [0.0, 0.5, 0.25, 0.75, 0.13, 0.38, 0.62, 0.88, 1.0];
+    const MT: usize = 10;
+    let m = (p.len() - 1) as f64;
+    // Start off the real axis so complex roots are reachable.
+    if *x == Complex64::new(0.0, 0.0) {
+        *x = Complex64::new(0.0, 0.5);
+    }
+    for iter in 1..=80 {
+        let (b, d, f, err) = horner(p, *x);
+        if b.norm() <= err {
+            return;
+        }
+        let g = d / b;
+        let g2 = g * g;
+        let h = g2 - 2.0 * f / b;
+        let sq = ((m - 1.0) * (m * h - g2)).sqrt();
+        let gp = g + sq;
+        let gm = g - sq;
+        let (abp, abm) = (gp.norm(), gm.norm());
+        let den = if abp < abm { gm } else { gp };
+        let dx = if abp.max(abm) > 0.0 {
+            Complex64::new(m, 0.0) / den
+        } else {
+            let it = iter as f64;
+            Complex64::new(it.cos(), it.sin()) * (1.0 + x.norm())
+        };
+        let x1 = *x - dx;
+        if x1 == *x || !x1.re.is_finite() || !x1.im.is_finite() {
+            return;
+        }
+        if iter % MT != 0 {
+            *x = x1;
+        } else {
+            *x -= dx * FRAC[(iter / MT).min(8)];
+        }
+    }
+}
+
+/// Newton steps on the full polynomial while |p| keeps decreasing (at most 3: Laguerre on the
+/// deflated polynomial is already close, one or two steps reach rounding level).
+fn polish(p: &[f64], x: &mut Complex64) {
+    let mut best = horner(p, *x).0.norm();
+    for _ in 0..3 {
+        let (v, d, _, _) = horner(p, *x);
+        if d.norm() == 0.0 || v.norm() == 0.0 {
+            return;
+        }
+        let cand = *x - v / d;
+        let val = horner(p, cand).0.norm();
+        if val.partial_cmp(&best) != Some(std::cmp::Ordering::Less) {
+            return;
+        }
+        best = val;
+        *x = cand;
+    }
+}
+
+/// All roots by the Aberth–Ehrlich simultaneous iteration, started from `init` (e.g. the previous
+/// frame's roots, which LPC poles barely move from) or from a circle. Falls back to [`roots`]
+/// when it does not converge. Same contract as [`roots`].
+pub fn roots_from(c: &[f64], init: Option<&[Complex64]>) -> Vec<Complex64> {
+    let start = c.iter().position(|v| *v != 0.0).unwrap_or(c.len());
+    let c = &c[start..];
+    let n = c.len().saturating_sub(1);
+    if n < 3 || c.iter().any(|v| !v.is_finite()) {
+        return roots(c);
+    }
+    let mut z: Vec<Complex64> = match init {
+        Some(i) if i.len() == n && i.iter().all(|z| z.re.is_finite() && z.im.is_finite()) => i.to_vec(),
+        _ => (0..n)
+            .map(|k| Complex64::from_polar(0.9, (k as f64 + 0.25) * 2.0 * std::f64::consts::PI / n as f64))
+            .collect(),
+    };
+    // Converged roots stop moving (a relative step of 1e-10 is 5e-7 Hz at a 5.5 kHz ceiling).
+    let mut done = vec![false; n];
+    for _ in 0..60 {
+        let mut all = true;
+        for i in 0..n {
+            if done[i] {
+                continue;
+            }
+            let (v, d, _, err) = horner(c, z[i]);
+            if v.l1_norm() <= err {
+                done[i] = true;
+                continue;
+            }
+            let w = v / d;
+            let mut s = Complex64::new(0.0, 0.0);
+            for (j, zj) in z.iter().enumerate() {
+                if j != i {
+                    s += 1.0 / (z[i] - zj);
+                }
+            }
+            let step = w / (1.0 - w * s);
+            if !(step.re.is_finite() && step.im.is_finite()) {
+                return roots(c);
+            }
+            z[i] -= step;
+            if step.l1_norm() < 1e-10 * z[i].l1_norm().max(1e-3) {
+                done[i] = true;
+            } else {
+                all = false;
+            }
+        }
+        if all {
+            for r in &mut z {
+                if r.im.abs() < 1e-10 * r.re.abs().max(1e-300) {
+                    r.im = 0.0;
+                }
+            }
+            return z;
+        }
+    }
+    roots(c)
+}
+

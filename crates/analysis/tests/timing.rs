@@ -1,0 +1,258 @@
+//! The timing model on hand-made alignments.
+
+use kuchipaku_analysis::align::{Alignment, Format, Segment};
+use kuchipaku_analysis::keyframes::reduce;
+use kuchipaku_analysis::timing::{TimingOptions, track_from_alignment};
+use kuchipaku_analysis::{CLOSED, Track};
+use proptest::prelude::*;
+
+fn al(spec: &[(&str, f64)]) -> Alignment {
+    let mut t = 0.0;
+    let segments = spec
+        .iter()
+        .enumerate()
+        .map(|(i, (p, d))| {
+            let s = Segment {
+                start: t,
+                end: t + d,
+                phone: (*p).to_owned(),
+                line: i + 1,
+            };
+            t += d;
+            s
+        })
+        .collect();
+    Alignment {
+        segments,
+        format: Format::Lab,
+        warnings: vec![],
+    }
+}
+
+fn run(a: &Alignment, fps: f64) -> Track {
+    let opts = TimingOptions {
+        fps,
+        ..TimingOptions::default()
+    };
+    track_from_alignment(a, None, a.segments.last().map_or(0.0, |s| s.end), &opts).expect("track")
+}
+
+fn frames_in(t: &Track, a: f64, b: f64) -> Vec<usize> {
+    (0..t.len())
+        .filter(|&n| t.time(n) >= a && t.time(n) <= b)
+        .collect()
+}
+
+#[test]
+fn vowels_win_their_centre_and_silence_is_neutral() {
+    let a = al(&[
+        ("silB", 0.3),
+        ("k", 0.05),
+        ("a", 0.12),
+        ("i", 0.1),
+        ("u", 0.09),
+        ("e", 0.1),
+        ("o", 0.11),
+        ("silE", 0.4),
+    ]);
+    let t = run(&a, 100.0);
+    for (k, seg) in a
+        .segments
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.phone.len() == 1 && "aiueo".contains(&s.phone))
+    {
+        let v = "aiueo".find(&seg.phone).expect("vowel");
+        let l = seg.end - seg.start;
+        for n in frames_in(&t, seg.start + 0.2 * l, seg.end - 0.2 * l) {
+            let row = &t.weights[n];
+            let arg = (0..5)
+                .max_by(|&x, &y| row[x].total_cmp(&row[y]))
+                .expect("max");
+            assert_eq!(arg, v, "segment {k} `{}` frame {n}: {row:?}", seg.phone);
+        }
+    }
+    // Deep in the silences the mouth is neutral.
+    for n in frames_in(&t, 0.0, 0.1)
+        .into_iter()
+        .chain(frames_in(&t, 1.1, 1.27))
+    {
+        assert!(
+            t.weights[n].iter().all(|&w| w < 0.02),
+            "frame {n}: {:?}",
+            t.weights[n]
+        );
+    }
+    // Anticipation: the mouth starts moving toward /a/ before the consonant ends.
+    let before = t.frame_at(0.33);
+    assert!(t.weight(before, "a") > 0.1, "{:?}", t.weights[before]);
+}
+
+#[test]
+fn closures_are_never_lost_at_low_fps() {
+    // A 25 ms /p/ between vowels: shorter than a frame at 24 fps.
+    for fps in [24.0, 25.0, 30.0, 60.0] {
+        for offset in [0.0, 0.007, 0.013, 0.021, 0.033] {
+            let a = al(&[
+                ("silB", 0.2 + offset),
+                ("a", 0.09),
+                ("p", 0.025),
+                ("a", 0.1),
+                ("silE", 0.2),
+            ]);
+            let t = run(&a, fps);
+            let closed = (0..t.len())
+                .filter(|&n| t.weight(n, CLOSED) >= 0.999)
+                .count();
+            assert!(closed >= 1, "fps {fps} offset {offset}: no closed frame");
+            let n = (0..t.len())
+                .find(|&n| t.weight(n, CLOSED) >= 0.999)
+                .expect("closed");
+            assert!(
+                t.weights[n][..5].iter().all(|&w| w < 0.25),
+                "{:?}",
+                t.weights[n]
+            );
+        }
+    }
+}
+
+#[test]
+fn n_and_q_before_labials_close_and_q_holds_otherwise() {
+    let a = al(&[
+        ("silB", 0.2),
+        ("a", 0.1),
+        ("N", 0.08),
+        ("b", 0.06),
+        ("a", 0.1),
+        ("q", 0.08),
+        ("t", 0.05),
+        ("o", 0.12),
+        ("silE", 0.2),
+    ]);
+    let t = run(&a, 100.0);
+    let n_mid = t.frame_at(0.34);
+    assert!(
+        t.weight(n_mid, CLOSED) > 0.99,
+        "N before b: {:?}",
+        t.weights[n_mid]
+    );
+    // q before t: the /a/ is held (open-ish), not closed.
+    let q_mid = t.frame_at(0.58);
+    assert!(t.weight(q_mid, CLOSED) < 0.01);
+    assert!(
+        t.weight(q_mid, "a") > 0.2,
+        "q holds the vowel: {:?}",
+        t.weights[q_mid]
+    );
+    // N before a vowel is not a closure.
+    let b = al(&[
+        ("silB", 0.2),
+        ("a", 0.1),
+        ("N", 0.08),
+        ("i", 0.1),
+        ("silE", 0.2),
+    ]);
+    let tb = run(&b, 100.0);
+    assert!(tb.weight(tb.frame_at(0.34), CLOSED) < 0.01);
+}
+
+#[test]
+fn lead_moves_transitions_but_not_centres() {
+    let a = al(&[("silB", 0.3), ("a", 0.2), ("o", 0.2), ("silE", 0.3)]);
+    let no_lead = track_from_alignment(
+        &a,
+        None,
+        1.0,
+        &TimingOptions {
+            fps: 100.0,
+            lead_ms: 0.0,
+            ..TimingOptions::default()
+        },
+    )
+    .expect("t");
+    let lead = run(&a, 100.0);
+    // At the a|o boundary the led track is already further toward /o/.
+    let n = lead.frame_at(0.495);
+    assert!(lead.weight(n, "o") > no_lead.weight(n, "o") + 0.05);
+    // Pure shift: the whole curve moves.
+    let shifted = track_from_alignment(
+        &a,
+        None,
+        1.0,
+        &TimingOptions {
+            fps: 100.0,
+            lead_ms: 0.0,
+            shift_ms: 50.0,
+            ..TimingOptions::default()
+        },
+    )
+    .expect("t");
+    for k in 10..90 {
+        assert!((shifted.weights[k][0] - no_lead.weights[k + 5][0]).abs() < 1e-4);
+    }
+}
+
+#[test]
+fn unknown_phones_are_neutral_and_bad_options_fail() {
+    let a = al(&[("silB", 0.2), ("xx", 0.1), ("silE", 0.2)]);
+    let t = run(&a, 30.0);
+    assert!(t.weights.iter().flatten().all(|&w| w < 0.05));
+    let bad = TimingOptions {
+        fps: 0.0,
+        ..TimingOptions::default()
+    };
+    assert!(track_from_alignment(&a, None, 0.5, &bad).is_err());
+    let bad = TimingOptions {
+        lead_ms: f64::NAN,
+        ..TimingOptions::default()
+    };
+    assert!(track_from_alignment(&a, None, 0.5, &bad).is_err());
+    assert!(track_from_alignment(&a, None, f64::INFINITY, &TimingOptions::default()).is_err());
+}
+
+#[test]
+fn loudness_scales_openness_not_identity() {
+    let a = al(&[("silB", 0.2), ("a", 0.3), ("silE", 0.2)]);
+    let opts = TimingOptions {
+        fps: 100.0,
+        ..TimingOptions::default()
+    };
+    let plain = track_from_alignment(&a, None, 0.7, &opts).expect("t");
+    let mut ac = Track::zeros(100.0, plain.len(), 0.7);
+    for (n, l) in ac.loudness_db.iter_mut().enumerate() {
+        // Loud first half of the vowel, 25 dB quieter second half.
+        *l = if (20..35).contains(&n) {
+            -10.0
+        } else if (35..50).contains(&n) {
+            -35.0
+        } else {
+            -80.0
+        };
+    }
+    let t = track_from_alignment(&a, Some(&ac), 0.7, &opts).expect("t");
+    assert!(t.weight(27, "a") > 0.95 * plain.weight(27, "a"));
+    assert!(t.weight(44, "a") < 0.8 * plain.weight(44, "a"));
+    assert!(t.weight(44, "a") > t.weight(44, "o"));
+    assert_eq!(t.loudness_db[27], -10.0);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Any alignment: weights finite in 0..1, every closure has a fully closed frame, keys hold
+    /// their bound.
+    #[test]
+    fn weights_stay_valid(spec in prop::collection::vec((prop::sample::select(vec!["a", "i", "u", "e", "o", "m", "p", "b", "k", "s", "N", "q", "sp", "zz", "a:"]), 0.01f64..0.3), 1..30), fps in prop::sample::select(vec![24.0, 30.0, 60.0, 100.0])) {
+        let spec: Vec<(&str, f64)> = spec;
+        let a = al(&spec);
+        let t = run(&a, fps);
+        prop_assert!(t.weights.iter().flatten().all(|w| w.is_finite() && (0.0..=1.0).contains(w)));
+        let closures = a.segments.iter().filter(|s| matches!(s.phone.as_str(), "m" | "p" | "b")).count();
+        if closures > 0 {
+            prop_assert!((0..t.len()).any(|n| t.weight(n, CLOSED) >= 0.999));
+        }
+        let k = reduce(&t, 0.02);
+        prop_assert!(k.max_deviation(&t) <= 0.02);
+    }
+}

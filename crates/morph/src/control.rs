@@ -1,0 +1,386 @@
+//! Control points, the method's second deformation: handles placed on the face whose motion
+//! drives nearby vertices through smooth per-vertex weights.
+//!
+//! A control point sits on a vertex, so the morph blend moves it exactly like that vertex: its
+//! position at a frame is `rest + Σ_k w_k·Δ_k(vertex) + ΔM_j`, the same ΔC as the mesh. The
+//! artist's offsets ΔM_j (`Scene::control_tweaks`) then move the surrounding vertices by
+//! `Σ_j φ_vj·ΔM_j`, with compactly supported weights
+//! `φ_vj = k(d_vj / R) / max(1, Σ_j k(d_vj / R))`, `k(x) = (1 − x²)²` for x < 1:
+//! smooth, zero at the edge of each handle's reach, never more than a partition of unity.
+
+use crate::blend::BlendedMesh;
+use crate::error::{Error, Result};
+use crate::face::Face;
+use crate::gpu::{GpuBlender, dispatch_size};
+use crate::scene::Scene;
+use bytemuck::{Pod, Zeroable};
+use wgpu::util::DeviceExt;
+
+/// WGSL source of the control-point kernel.
+pub const CONTROL_WGSL: &str = include_str!("control.wgsl");
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlPoint {
+    /// Vertex (global index) the point sits on.
+    pub vertex: u32,
+    /// Rest position in mesh space.
+    pub rest: [f32; 3],
+}
+
+/// A vertex is in a target's region when the target moves it by at least this fraction of its
+/// largest delta (lower values pull in the whole jaw and neck of a face for `jawOpen`).
+pub const REGION_FRACTION: f32 = 0.3;
+
+/// Control points and the per-vertex weights that bind the mesh to them.
+#[derive(Debug, Clone)]
+pub struct ControlRig {
+    pub points: Vec<ControlPoint>,
+    /// Reach of each point (mesh units).
+    pub radius: f32,
+    /// Influenced vertices, ascending.
+    vertex_ids: Vec<u32>,
+    /// `starts[i]..starts[i+1]` indexes `influences` for `vertex_ids[i]`.
+    starts: Vec<u32>,
+    influences: Vec<(u32, f32)>,
+    n_vertices: usize,
+}
+
+impl ControlRig {
+    /// Places `count` control points on the vertices that `targets` move (e.g. the mouth
+    /// shapes' targets), spread by farthest-point sampling, each reaching `reach` × the mean
+    /// spacing between points.
+    pub fn from_region(face: &Face, targets: &[usize], count: usize, reach: f32) -> Result<Self> {
+        let base = face.base_positions();
+        let mut moved: Vec<u32> = Vec::new();
+        for &k in targets {
+            let t = face
+                .targets
+                .get(k)
+                .ok_or_else(|| Error::Input(format!("no target {k}")))?;
+            let thresh = t.max_abs_position * REGION_FRACTION;
+            moved.extend(
+                t.deltas
+                    .vertices
+                    .iter()
+                    .zip(&t.deltas.positions)
+                    .filter(|(_, d)| d.iter().any(|c| c.abs() > thresh))
+                    .map(|(&v, _)| v),
+            );
+        }
+        moved.sort_unstable();
+        moved.dedup();
+        if moved.is_empty() || count == 0 {
+            return Err(Error::Input("the region holds no moving vertices".into()));
+        }
+        // Farthest-point sampling, starting from the vertex nearest the region's centre.
+        let dist2 = |a: [f32; 3], b: [f32; 3]| (0..3).map(|c| (a[c] - b[c]).powi(2)).sum::<f32>();
+        let centre = crate::face::Bounds::of(moved.iter().map(|&v| base[v as usize])).center();
+        let first = moved
+            .iter()
+            .copied()
+            .min_by(|&a, &b| {
+                dist2(base[a as usize], centre).total_cmp(&dist2(base[b as usize], centre))
+            })
+            .unwrap_or(moved[0]);
+        let mut chosen = vec![first];
+        let mut nearest: Vec<f32> = moved
+            .iter()
+            .map(|&v| dist2(base[v as usize], base[first as usize]))
+            .collect();
+        while chosen.len() < count.min(moved.len()) {
+            let (i, _) = nearest
+                .iter()
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(b.1))
+                .unwrap_or((0, &0.0));
+            let v = moved[i];
+            chosen.push(v);
+            for (n, &m) in nearest.iter_mut().zip(&moved) {
+                *n = n.min(dist2(base[m as usize], base[v as usize]));
+            }
+        }
+        let points: Vec<ControlPoint> = chosen
+            .iter()
+            .map(|&v| ControlPoint {
+                vertex: v,
+                rest: base[v as usize],
+            })
+            .collect();
+        let spacing = if points.len() > 1 {
+            points
+                .iter()
+                .map(|p| {
+                    points
+                        .iter()
+                        .filter(|q| q.vertex != p.vertex)
+                        .map(|q| dist2(p.rest, q.rest))
+                        .fold(f32::INFINITY, f32::min)
+                        .sqrt()
+                })
+                .sum::<f32>()
+                / points.len() as f32
+        } else {
+            face.bounds.extent() * 0.05
+        };
+        let radius = (spacing * reach.max(0.1)).max(1e-9);
+        Ok(Self::with_points(face, points, radius))
+    }
+
+    /// A rig from given points (e.g. read from glTF extras) and reach.
+    pub fn with_points(face: &Face, points: Vec<ControlPoint>, radius: f32) -> Self {
+        let base = face.base_positions();
+        let mut vertex_ids = Vec::new();
+        let mut starts = vec![0u32];
+        let mut influences = Vec::new();
+        let r2 = radius * radius;
+        for (v, p) in base.iter().enumerate() {
+            let mut ks: Vec<(u32, f32)> = Vec::new();
+            for (j, c) in points.iter().enumerate() {
+                let d2 = (0..3).map(|i| (p[i] - c.rest[i]).powi(2)).sum::<f32>();
+                if d2 < r2 {
+                    let x = d2 / r2;
+                    ks.push((j as u32, (1.0 - x) * (1.0 - x)));
+                }
+            }
+            if ks.is_empty() {
+                continue;
+            }
+            let sum: f32 = ks.iter().map(|k| k.1).sum();
+            let norm = sum.max(1.0);
+            vertex_ids.push(v as u32);
+            influences.extend(ks.into_iter().map(|(j, k)| (j, k / norm)));
+            starts.push(influences.len() as u32);
+        }
+        Self {
+            points,
+            radius,
+            vertex_ids,
+            starts,
+            influences,
+            n_vertices: base.len(),
+        }
+    }
+
+    /// Number of vertices the points move.
+    pub fn influenced_vertices(&self) -> usize {
+        self.vertex_ids.len()
+    }
+
+    /// ΔM_j at time `t` from the scene's control tweaks (zero for points without curves).
+    pub fn offsets_at(&self, scene: &Scene, t: f64) -> Vec<[f32; 3]> {
+        let mut out = vec![[0.0; 3]; self.points.len()];
+        for (&j, curves) in &scene.control_tweaks {
+            if let Some(o) = out.get_mut(j as usize) {
+                *o = std::array::from_fn(|c| curves[c].eval(t));
+            }
+        }
+        out
+    }
+
+    /// Where the control points are after the morph blend and their offsets:
+    /// `rest + ΔC(vertex) + ΔM_j` (for drawing handles).
+    pub fn point_positions(&self, blended: &BlendedMesh, offsets: &[[f32; 3]]) -> Vec<[f32; 3]> {
+        self.points
+            .iter()
+            .enumerate()
+            .map(|(j, p)| {
+                let b = blended
+                    .positions
+                    .get(p.vertex as usize)
+                    .copied()
+                    .unwrap_or(p.rest);
+                let o = offsets.get(j).copied().unwrap_or([0.0; 3]);
+                [b[0] + o[0], b[1] + o[1], b[2] + o[2]]
+            })
+            .collect()
+    }
+
+    fn check(&self, offsets: &[[f32; 3]]) -> Result<()> {
+        if offsets.len() != self.points.len() {
+            return Err(Error::Input(format!(
+                "{} control offsets for {} control points",
+                offsets.len(),
+                self.points.len()
+            )));
+        }
+        if offsets.iter().flatten().any(|c| !c.is_finite()) {
+            return Err(Error::Input("non-finite control offset".into()));
+        }
+        Ok(())
+    }
+
+    /// CPU twin of the GPU kernel: moves `mesh` by the offsets (normals are left as blended).
+    pub fn apply(&self, mesh: &mut BlendedMesh, offsets: &[[f32; 3]]) -> Result<()> {
+        self.check(offsets)?;
+        if mesh.positions.len() != self.n_vertices {
+            return Err(Error::Input(
+                "mesh does not belong to this rig's face".into(),
+            ));
+        }
+        for (i, &v) in self.vertex_ids.iter().enumerate() {
+            let mut d = [0.0f32; 3];
+            for &(j, w) in &self.influences[self.starts[i] as usize..self.starts[i + 1] as usize] {
+                let o = offsets[j as usize];
+                for c in 0..3 {
+                    d[c] += w * o[c];
+                }
+            }
+            let p = &mut mesh.positions[v as usize];
+            for c in 0..3 {
+                p[c] += d[c];
+            }
+        }
+        Ok(())
+    }
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct Params {
+    n_influenced: u32,
+    row_threads: u32,
+    pad: [u32; 2],
+}
+
+/// The rig on the GPU, applied to a [`GpuBlender`]'s output after each blend.
+pub struct GpuControl {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    rig: ControlRig,
+    offsets: wgpu::Buffer,
+    pipeline: wgpu::ComputePipeline,
+    bind_group: wgpu::BindGroup,
+    groups: (u32, u32),
+}
+
+impl GpuControl {
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        rig: &ControlRig,
+        blender: &GpuBlender,
+    ) -> Result<Self> {
+        if blender.face().vertex_count() != rig.n_vertices {
+            return Err(Error::Input(
+                "rig and blender are for different faces".into(),
+            ));
+        }
+        let storage = |label, contents: &[u8]| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            })
+        };
+        let n = rig.vertex_ids.len() as u32;
+        let ids = if rig.vertex_ids.is_empty() {
+            vec![0u32]
+        } else {
+            rig.vertex_ids.clone()
+        };
+        let infl: Vec<[u32; 2]> = rig
+            .influences
+            .iter()
+            .map(|&(j, w)| [j, w.to_bits()])
+            .chain(std::iter::once([0, 0]))
+            .collect();
+        let ids_buf = storage("kuchipaku control ids", bytemuck::cast_slice(&ids));
+        let starts_buf = storage(
+            "kuchipaku control starts",
+            bytemuck::cast_slice(&rig.starts),
+        );
+        let infl_buf = storage("kuchipaku control influences", bytemuck::cast_slice(&infl));
+        let offsets = storage(
+            "kuchipaku control offsets",
+            &vec![0u8; rig.points.len().max(1) * 16],
+        );
+        let (gx, gy, row) = dispatch_size(n, device.limits().max_compute_workgroups_per_dimension);
+        let params = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("kuchipaku control params"),
+            contents: bytemuck::bytes_of(&Params {
+                n_influenced: n,
+                row_threads: row,
+                pad: [0; 2],
+            }),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("kuchipaku control.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(CONTROL_WGSL.into()),
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("kuchipaku controls"),
+            layout: None,
+            module: &module,
+            entry_point: Some("apply_controls"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        fn e(binding: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+            wgpu::BindGroupEntry {
+                binding,
+                resource: b.as_entire_binding(),
+            }
+        }
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("kuchipaku controls"),
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &[
+                e(0, &params),
+                e(1, &ids_buf),
+                e(2, &starts_buf),
+                e(3, &infl_buf),
+                e(4, &offsets),
+                e(5, blender.vertex_buffer()),
+            ],
+        });
+        Ok(Self {
+            device: device.clone(),
+            queue: queue.clone(),
+            rig: rig.clone(),
+            offsets,
+            pipeline,
+            bind_group,
+            groups: (gx, gy),
+        })
+    }
+
+    /// Blends `weights` and then applies the control offsets, in one submission. The blend is
+    /// always re-run (the offsets are added to its output, so a skipped blend would add twice).
+    pub fn blend(
+        &mut self,
+        blender: &mut GpuBlender,
+        weights: &[f32],
+        offsets: &[[f32; 3]],
+    ) -> Result<()> {
+        self.rig.check(offsets)?;
+        blender.face().check_weights(weights)?;
+        let padded: Vec<[f32; 4]> = offsets.iter().map(|o| [o[0], o[1], o[2], 0.0]).collect();
+        if !padded.is_empty() {
+            self.queue
+                .write_buffer(&self.offsets, 0, bytemuck::cast_slice(&padded));
+        }
+        blender.invalidate();
+        let mut enc = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("kuchipaku controls"),
+            });
+        blender.encode(&mut enc, weights)?;
+        if !self.rig.vertex_ids.is_empty() {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("kuchipaku controls"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &self.bind_group, &[]);
+            pass.dispatch_workgroups(self.groups.0, self.groups.1, 1);
+        }
+        self.queue.submit([enc.finish()]);
+        Ok(())
+    }
+
+    pub fn rig(&self) -> &ControlRig {
+        &self.rig
+    }
+}

@@ -1,0 +1,178 @@
+//! The face view: the morphed face at the playhead, with an orbit camera (drag to orbit, wheel to
+//! zoom, double-click or Reset to frame it again). Without a GPU face (no face file, no wgpu) a
+//! flat diagram of the mouth, brows and eyes is drawn from the same target weights, so the
+//! composition is still visible.
+
+use crate::face_render::{Camera, FaceCallback, SharedStatus};
+use egui::{Align2, Color32, FontId, Pos2, Rect, Sense, Shape, Stroke, Ui, Vec2, pos2};
+use kuchipaku_morph::Face;
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+/// Camera and GPU status of the face view.
+#[derive(Default)]
+pub struct FaceView {
+    pub camera: Camera,
+    pub status: SharedStatus,
+}
+
+/// What the face view draws this frame.
+pub struct FaceInput<'a> {
+    /// The face and its generation (bumped whenever it is reloaded).
+    pub face: Option<(&'a Arc<Face>, u64)>,
+    /// Whether a wgpu render state with the face renderer is available.
+    pub gpu: bool,
+    /// Target weights by name (composed at the playhead).
+    pub weights: &'a BTreeMap<String, f32>,
+    pub caption: String,
+}
+
+impl FaceView {
+    pub fn show(&mut self, ui: &mut Ui, input: FaceInput<'_>) {
+        let rect = ui.available_rect_before_wrap();
+        let resp = ui.allocate_rect(rect, Sense::click_and_drag());
+        if resp.dragged_by(egui::PointerButton::Primary) {
+            let d = resp.drag_delta();
+            self.camera.yaw -= d.x * 0.01;
+            self.camera.pitch = (self.camera.pitch + d.y * 0.01).clamp(-1.4, 1.4);
+        }
+        if resp.hovered() {
+            let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+            if scroll.abs() > 0.0 {
+                self.camera.zoom = (self.camera.zoom * (-scroll * 0.002).exp()).clamp(0.2, 5.0);
+            }
+        }
+        if resp.double_clicked() {
+            self.camera = Camera::default();
+        }
+        let painter = ui.painter_at(rect);
+        painter.rect_filled(rect, 0.0, Color32::from_rgb(23, 25, 31));
+        match input.face {
+            Some((face, generation)) if input.gpu && !face.targets.is_empty() => {
+                let weights: Vec<f32> = face
+                    .target_names()
+                    .iter()
+                    .map(|n| input.weights.get(n).copied().unwrap_or(0.0))
+                    .collect();
+                let ppp = ui.ctx().pixels_per_point();
+                let size_px = [
+                    (rect.width() * ppp).round().max(1.0) as u32,
+                    (rect.height() * ppp).round().max(1.0) as u32,
+                ];
+                painter.add(egui_wgpu::Callback::new_paint_callback(
+                    rect,
+                    FaceCallback {
+                        face: Arc::clone(face),
+                        generation,
+                        weights,
+                        camera: self.camera,
+                        size_px,
+                        status: Arc::clone(&self.status),
+                    },
+                ));
+            }
+            _ => draw_diagram(&painter, rect, input.weights, self.camera.zoom),
+        }
+        if let Some(e) = self.status.lock().ok().and_then(|s| s.error.clone()) {
+            painter.text(
+                rect.left_bottom() + Vec2::new(8.0, -8.0),
+                Align2::LEFT_BOTTOM,
+                format!("face renderer: {e}"),
+                FontId::proportional(12.0),
+                Color32::from_rgb(255, 120, 100),
+            );
+        }
+        painter.text(
+            rect.left_top() + Vec2::new(8.0, 6.0),
+            Align2::LEFT_TOP,
+            input.caption,
+            FontId::monospace(12.0),
+            Color32::from_gray(210),
+        );
+        let mut top: Vec<(&String, &f32)> = input.weights.iter().filter(|(_, w)| **w > 0.01).collect();
+        top.sort_by(|a, b| b.1.total_cmp(a.1));
+        for (i, (name, w)) in top.iter().take(8).enumerate() {
+            painter.text(
+                rect.right_top() + Vec2::new(-8.0, 6.0 + 15.0 * i as f32),
+                Align2::RIGHT_TOP,
+                format!("{name} {w:.2}"),
+                FontId::monospace(11.0),
+                Color32::from_gray(170),
+            );
+        }
+        resp.on_hover_text("Drag to orbit, wheel to zoom, double-click to reset the camera");
+    }
+}
+
+/// The flat fallback: a face diagram driven by ARKit-style target names.
+fn draw_diagram(p: &egui::Painter, rect: Rect, w: &BTreeMap<String, f32>, zoom: f32) {
+    let g = |names: &[&str]| -> f32 {
+        names
+            .iter()
+            .map(|n| w.get(*n).copied().unwrap_or(0.0))
+            .fold(0.0, f32::max)
+    };
+    let c = rect.center();
+    let s = rect.height().min(rect.width()) * 0.42 / zoom.clamp(0.2, 5.0);
+    let skin = Color32::from_rgb(200, 160, 140);
+    let dark = Color32::from_rgb(60, 30, 30);
+    let ellipse = |center: Pos2, rx: f32, ry: f32, n: usize| -> Vec<Pos2> {
+        (0..n)
+            .map(|i| {
+                let a = i as f32 / n as f32 * std::f32::consts::TAU;
+                center + Vec2::new(a.cos() * rx, a.sin() * ry)
+            })
+            .collect()
+    };
+    let jaw = g(&["jawOpen"]);
+    p.add(Shape::convex_polygon(ellipse(c + Vec2::new(0.0, s * 0.05 + jaw * s * 0.08), s * 0.7, s * (0.95 + jaw * 0.08), 48), skin, Stroke::new(1.0, Color32::from_rgb(150, 110, 95))));
+    // Eyes and brows.
+    let blink = g(&["eyeBlink_L", "eyeBlink_R"]);
+    let wide = g(&["eyeWide_L", "eyeWide_R"]);
+    let squint = g(&["eyeSquint_L", "eyeSquint_R"]);
+    let brow_up = g(&["browInnerUp_L", "browInnerUp_R", "browOuterUp_L", "browOuterUp_R"]);
+    let brow_down = g(&["browDown_L", "browDown_R"]);
+    for side in [-1.0f32, 1.0] {
+        let e = c + Vec2::new(side * s * 0.28, -s * 0.22);
+        let open = (0.09 * (1.0 - blink) * (1.0 - 0.5 * squint) + 0.05 * wide).max(0.005);
+        p.add(Shape::convex_polygon(ellipse(e, s * 0.12, s * open, 24), Color32::WHITE, Stroke::new(1.0, dark)));
+        p.circle_filled(e, s * open.min(0.06), Color32::from_rgb(70, 50, 40));
+        let by = e.y - s * (0.17 + 0.08 * brow_up - 0.06 * brow_down);
+        let tilt = side * s * 0.04 * (brow_down - brow_up);
+        p.line_segment([pos2(e.x - s * 0.13, by - tilt * side.signum()), pos2(e.x + s * 0.13, by + tilt * side.signum())], Stroke::new(s * 0.03, Color32::from_rgb(90, 60, 45)));
+    }
+    // Mouth.
+    let smile = g(&["mouthSmile_L", "mouthSmile_R"]);
+    let frown = g(&["mouthFrown_L", "mouthFrown_R"]);
+    let stretch = g(&["mouthStretch_L", "mouthStretch_R"]);
+    let pucker = g(&["mouthPucker"]);
+    let funnel = g(&["mouthFunnel"]);
+    let press = g(&["mouthPress_L", "mouthPress_R"]);
+    let lower = g(&["mouthLowerDown_L", "mouthLowerDown_R"]);
+    let upper = g(&["mouthUpperUp_L", "mouthUpperUp_R"]);
+    let mc = c + Vec2::new(0.0, s * (0.42 + jaw * 0.08));
+    let half_w = s * (0.22 + 0.1 * stretch + 0.06 * smile - 0.1 * pucker - 0.06 * funnel).max(0.05);
+    let open_dn = s * (0.02 + 0.32 * jaw + 0.08 * lower) * (1.0 - 0.8 * press);
+    let open_up = s * (0.01 + 0.06 * upper + 0.04 * funnel) * (1.0 - 0.8 * press);
+    let corner = s * 0.06 * (frown - smile);
+    let n = 24;
+    let mut pts = Vec::with_capacity(2 * n);
+    for i in 0..=n {
+        let u = i as f32 / n as f32 * 2.0 - 1.0;
+        let bulge = 1.0 - u * u;
+        pts.push(mc + Vec2::new(u * half_w, -open_up * bulge + corner * u * u));
+    }
+    for i in (0..n).map(|i| n - i) {
+        let u = i as f32 / n as f32 * 2.0 - 1.0;
+        let bulge = 1.0 - u * u;
+        pts.push(mc + Vec2::new(u * half_w, open_dn * bulge + corner * u * u));
+    }
+    p.add(Shape::closed_line(pts.clone(), Stroke::new(s * 0.035, Color32::from_rgb(170, 80, 80))));
+    p.add(Shape::Path(egui::epaint::PathShape {
+        points: pts,
+        closed: true,
+        fill: Color32::from_rgb(80, 20, 25),
+        stroke: egui::epaint::PathStroke::NONE,
+    }));
+    p.text(rect.center_bottom() + Vec2::new(0.0, -6.0), Align2::CENTER_BOTTOM, "diagram view (no GPU face loaded)", FontId::proportional(11.0), Color32::from_gray(140));
+}

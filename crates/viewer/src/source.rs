@@ -1,0 +1,352 @@
+//! The one place where the viewer calls the analysis and morph crates for its inputs: audio,
+//! alignment, track, mapping and the composition of target weights. Each function here is a
+//! thin adapter, so following those crates' APIs is a one-file change.
+
+use crate::error::{Result, ViewerError};
+use kuchipaku_analysis::Track;
+use kuchipaku_morph::Scene;
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::Arc;
+
+/// Mono audio for playback and the waveform.
+#[derive(Debug, Clone)]
+pub struct AudioData {
+    pub samples: Arc<Vec<f32>>,
+    pub rate: u32,
+}
+
+impl AudioData {
+    pub fn duration(&self) -> f64 {
+        self.samples.len() as f64 / f64::from(self.rate.max(1))
+    }
+}
+
+/// Reads audio through the analysis crate's decoder (WAV, FLAC, MP3, Ogg…).
+pub fn load_audio(path: &Path) -> Result<AudioData> {
+    let a = kuchipaku_analysis::audio::read_audio(path).map_err(|e| ViewerError::Audio {
+        path: path.to_path_buf(),
+        message: strip_path(&e.to_string(), path),
+    })?;
+    Ok(AudioData {
+        samples: Arc::new(a.samples),
+        rate: a.sample_rate,
+    })
+}
+
+/// One labelled interval of the phone lane.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Phone {
+    pub start: f64,
+    pub end: f64,
+    pub label: String,
+}
+
+/// Reads a phone alignment (`start end phone` in seconds; HTK 100 ns units are recognised).
+pub fn load_alignment(path: &Path) -> Result<Vec<Phone>> {
+    let text = std::fs::read_to_string(path).map_err(|e| ViewerError::io(path, e))?;
+    parse_lab(&text).map_err(|(line, message)| ViewerError::Input {
+        path: path.to_path_buf(),
+        message: format!("line {line}: {message}"),
+    })
+}
+
+fn parse_lab(text: &str) -> std::result::Result<Vec<Phone>, (usize, String)> {
+    let mut rows = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        let mut it = line.split_whitespace();
+        let (Some(a), Some(b)) = (it.next(), it.next()) else {
+            continue;
+        };
+        let label = it.next().unwrap_or("").to_string();
+        let parse = |s: &str| {
+            s.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or((n + 1, format!("{s:?} is not a time")))
+        };
+        rows.push((parse(a)?, parse(b)?, label));
+    }
+    // HTK labels count 100 ns units: a plain-seconds file never reaches 10^5.
+    let scale = if rows.iter().any(|r| r.1 > 1e5) { 1e-7 } else { 1.0 };
+    Ok(rows
+        .into_iter()
+        .filter(|(a, b, _)| b > a)
+        .map(|(a, b, label)| Phone {
+            start: a * scale,
+            end: b * scale,
+            label,
+        })
+        .collect())
+}
+
+/// How the track was made, for the status bar.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TrackOrigin {
+    /// From the phone alignment (vowels and m/b/p closures at their labelled times).
+    Alignment,
+    /// Loudness only (no alignment): the mouth follows the envelope.
+    Loudness,
+}
+
+/// The mouth-shape weights α for the audio at `fps`.
+///
+/// Until the analysis crate's audio-only pipeline is wired in, this builds α from the alignment:
+/// each vowel phone drives its shape, m/b/p (and ん before them) the closed shape, with a short
+/// cross-fade so the mouth moves rather than jumps. Without an alignment the loudness envelope
+/// opens an "a".
+pub fn analyze(audio: &AudioData, phones: Option<&[Phone]>, fps: f64) -> (Track, TrackOrigin) {
+    let duration = audio.duration();
+    let frames = (duration * fps).ceil().max(1.0) as usize;
+    let mut track = Track::zeros(fps, frames, duration);
+    track.loudness_db = loudness_db(audio, fps, frames);
+    let origin = match phones {
+        Some(p) if !p.is_empty() => {
+            fill_from_alignment(&mut track, p);
+            TrackOrigin::Alignment
+        }
+        _ => {
+            let a = track.shape_index("a").unwrap_or(0);
+            for (row, db) in track.weights.iter_mut().zip(&track.loudness_db) {
+                row[a] = ((db + 45.0) / 30.0).clamp(0.0, 1.0);
+            }
+            TrackOrigin::Loudness
+        }
+    };
+    (track, origin)
+}
+
+fn loudness_db(audio: &AudioData, fps: f64, frames: usize) -> Vec<f32> {
+    let hop = f64::from(audio.rate) / fps;
+    (0..frames)
+        .map(|n| {
+            let a = (n as f64 * hop) as usize;
+            let b = (((n + 1) as f64 * hop) as usize).min(audio.samples.len());
+            let s = audio.samples.get(a..b).unwrap_or(&[]);
+            if s.is_empty() {
+                return -120.0;
+            }
+            let ms = s.iter().map(|v| v * v).sum::<f32>() / s.len() as f32;
+            (10.0 * ms.max(1e-12).log10()).max(-120.0)
+        })
+        .collect()
+}
+
+/// The shape a phone label drives, if any.
+fn phone_shape(label: &str, next: Option<&str>) -> Option<&'static str> {
+    let base = label.trim_end_matches(':').to_ascii_lowercase();
+    match base.as_str() {
+        "a" => Some("a"),
+        "i" => Some("i"),
+        "u" => Some("u"),
+        "e" => Some("e"),
+        "o" => Some("o"),
+        "m" | "b" | "p" | "my" | "by" | "py" => Some(kuchipaku_analysis::CLOSED),
+        "n" if label == "N"
+            && next.is_some_and(|n| matches!(n, "m" | "b" | "p" | "my" | "by" | "py")) =>
+        {
+            Some(kuchipaku_analysis::CLOSED)
+        }
+        _ => None,
+    }
+}
+
+fn fill_from_alignment(track: &mut Track, phones: &[Phone]) {
+    let fps = track.fps;
+    let fade = 0.04;
+    for (k, p) in phones.iter().enumerate() {
+        let next = phones.get(k + 1).map(|n| n.label.as_str());
+        let Some(shape) = phone_shape(&p.label, next) else {
+            continue;
+        };
+        let Some(col) = track.shape_index(shape) else {
+            continue;
+        };
+        let first = ((p.start - fade) * fps).floor().max(0.0) as usize;
+        let last = (((p.end + fade) * fps).ceil().max(0.0) as usize).min(track.len());
+        for n in first..last {
+            let t = track.time(n);
+            // Trapezoid: full inside the phone, linear ramps of `fade` seconds either side.
+            let w = if t < p.start {
+                1.0 - (p.start - t) / fade
+            } else if t > p.end {
+                1.0 - (t - p.end) / fade
+            } else {
+                1.0
+            };
+            let w = w.clamp(0.0, 1.0) as f32;
+            let cell = &mut track.weights[n][col];
+            *cell = cell.max(w);
+        }
+    }
+    // A frame's shapes share one mouth: keep their sum at most 1.
+    for row in &mut track.weights {
+        let s: f32 = row.iter().sum();
+        if s > 1.0 {
+            row.iter_mut().for_each(|v| *v /= s);
+        }
+    }
+}
+
+/// Mouth shapes and emotions as weighted sets of the model's morph targets.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Mapping {
+    pub shapes: BTreeMap<String, Vec<(String, f32)>>,
+    pub emotions: BTreeMap<String, Vec<(String, f32)>>,
+}
+
+/// Reads a character mapping (`visemes_ja`/`shapes` and `emotions` objects of target weights).
+pub fn load_mapping(path: &Path) -> Result<Mapping> {
+    let text = std::fs::read_to_string(path).map_err(|e| ViewerError::io(path, e))?;
+    let err = |message: String| ViewerError::Input {
+        path: path.to_path_buf(),
+        message,
+    };
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| err(e.to_string()))?;
+    let table = |key: &str| -> BTreeMap<String, Vec<(String, f32)>> {
+        v.get(key)
+            .and_then(|o| o.as_object())
+            .map(|o| {
+                o.iter()
+                    .filter_map(|(name, targets)| {
+                        let t = targets.as_object()?;
+                        let list = t
+                            .iter()
+                            .filter_map(|(k, w)| {
+                                let w = w.as_f64()? as f32;
+                                w.is_finite().then(|| (k.clone(), w))
+                            })
+                            .collect();
+                        Some((name.clone(), list))
+                    })
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    let mut shapes = table("visemes_ja");
+    if shapes.is_empty() {
+        shapes = table("shapes");
+    }
+    let emotions = table("emotions");
+    if shapes.is_empty() && emotions.is_empty() {
+        return Err(err("no mouth shapes or emotions (expected a \"visemes_ja\" object)".into()));
+    }
+    Ok(Mapping { shapes, emotions })
+}
+
+/// Target weights at picture time `t`:
+/// `w_k = clamp(γ(t)·Σ_i α_i·m_ik + Σ_j β_j(t)·e_jk + Δm_k(t), 0, 1)`.
+pub fn compose(
+    track: Option<&Track>,
+    mapping: &Mapping,
+    scene: &Scene,
+    t: f64,
+) -> BTreeMap<String, f32> {
+    let mut w: BTreeMap<String, f32> = BTreeMap::new();
+    let gamma = scene.gamma.eval(t);
+    if let Some(track) = track
+        && !track.is_empty()
+    {
+        let n = track.frame_at(t);
+        for (i, shape) in track.shapes.iter().enumerate() {
+            let alpha = track.weights[n].get(i).copied().unwrap_or(0.0);
+            if alpha == 0.0 {
+                continue;
+            }
+            for (target, m) in mapping.shapes.get(shape).into_iter().flatten() {
+                *w.entry(target.clone()).or_default() += gamma * alpha * m;
+            }
+        }
+    }
+    for (emotion, curve) in &scene.emotions {
+        let beta = curve.eval(t);
+        if beta == 0.0 {
+            continue;
+        }
+        for (target, e) in mapping.emotions.get(emotion).into_iter().flatten() {
+            *w.entry(target.clone()).or_default() += beta * e;
+        }
+    }
+    for (target, curve) in &scene.target_tweaks {
+        *w.entry(target.clone()).or_default() += curve.eval(t);
+    }
+    for v in w.values_mut() {
+        *v = if v.is_finite() { v.clamp(0.0, 1.0) } else { 0.0 };
+    }
+    w
+}
+
+/// Error messages from the other crates already start with the path; the viewer adds it itself.
+fn strip_path(message: &str, path: &Path) -> String {
+    let p = path.display().to_string();
+    message
+        .strip_prefix(&p)
+        .map(|m| m.trim_start_matches(':').trim().to_string())
+        .unwrap_or_else(|| message.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use kuchipaku_morph::{Curve, Interp, Key};
+
+    fn mapping() -> Mapping {
+        let mut m = Mapping::default();
+        m.shapes
+            .insert("a".into(), vec![("jawOpen".into(), 0.5), ("lipsUp".into(), 0.2)]);
+        m.emotions.insert("joy".into(), vec![("smile".into(), 0.8)]);
+        m
+    }
+
+    #[test]
+    fn composition_follows_the_formula() {
+        let mut track = Track::zeros(10.0, 10, 1.0);
+        track.weights[3][0] = 0.8; // "a" in frame 3
+        let mut scene = Scene::default();
+        scene.gamma = Curve::constant(1.5);
+        let mut joy = Curve::default();
+        joy.insert(Key {
+            t: 0.0,
+            value: 0.5,
+            interp: Interp::Linear,
+        });
+        scene.emotions.insert("joy".into(), joy);
+        scene.target_tweaks.insert("jawOpen".into(), Curve::constant(0.1));
+        let w = compose(Some(&track), &mapping(), &scene, 0.35);
+        assert!((w["jawOpen"] - (1.5 * 0.8 * 0.5 + 0.1)).abs() < 1e-6);
+        assert!((w["lipsUp"] - 1.5 * 0.8 * 0.2).abs() < 1e-6);
+        assert!((w["smile"] - 0.4).abs() < 1e-6);
+        scene.gamma = Curve::constant(10.0);
+        assert_eq!(compose(Some(&track), &mapping(), &scene, 0.35)["jawOpen"], 1.0);
+        let w = compose(Some(&track), &mapping(), &scene, 0.05);
+        assert!((w["jawOpen"] - 0.1).abs() < 1e-6, "no α outside frame 3");
+    }
+
+    #[test]
+    fn lab_parses_seconds_and_htk_units() {
+        let p = parse_lab("0.0 0.3 silB\n0.3 0.35 m\n\n0.35 0.35 x\n").expect("lab");
+        assert_eq!(p.len(), 2);
+        assert_eq!(p[1].label, "m");
+        let h = parse_lab("0 3000000 pau\n3000000 4000000 a\n").expect("htk");
+        assert!((h[1].start - 0.3).abs() < 1e-9);
+        assert!(parse_lab("0 x a").is_err());
+    }
+
+    #[test]
+    fn alignment_drives_vowels_and_closures() {
+        let audio = AudioData {
+            samples: Arc::new(vec![0.1; 16_000]),
+            rate: 16_000,
+        };
+        let phones = parse_lab("0 0.2 silB\n0.2 0.3 m\n0.3 0.6 a\n0.6 0.7 N\n0.7 0.8 b\n0.8 1.0 o")
+            .expect("lab");
+        let (t, origin) = analyze(&audio, Some(&phones), 100.0);
+        assert_eq!(origin, TrackOrigin::Alignment);
+        assert_eq!(t.len(), 100);
+        assert_eq!(t.weight(45, "a"), 1.0);
+        assert_eq!(t.weight(25, "m_b_p"), 1.0);
+        assert_eq!(t.weight(65, "m_b_p"), 1.0, "ん before b closes");
+        assert_eq!(t.weight(5, "a"), 0.0);
+        assert!(t.weights.iter().all(|r| r.iter().sum::<f32>() <= 1.0 + 1e-6));
+    }
+}

@@ -1,0 +1,306 @@
+//! The viewer driven through its UI with egui_kittest, rendered with wgpu (lavapipe in CI):
+//! snapshots of the main layouts and the artist's basic flow.
+
+use egui::{Key, Modifiers, Pos2, Vec2};
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use egui_kittest::wgpu::{WgpuTestRenderer, create_render_state, default_wgpu_setup};
+use kuchipaku_viewer::edit::{CurveId, KeyRef};
+use kuchipaku_viewer::playback::{MockTime, Playback};
+use kuchipaku_viewer::{AppConfig, Project, ViewerApp};
+use std::path::{Path, PathBuf};
+
+fn data(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+}
+
+fn face_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/face/ict_face_arkit.glb")
+}
+
+struct Fixture {
+    dir: tempfile::TempDir,
+    project: PathBuf,
+    clock: MockTime,
+}
+
+/// A project in a temp folder beside copies of the test audio, alignment and mapping.
+fn fixture(face: bool) -> Fixture {
+    let dir = tempfile::tempdir().expect("tempdir");
+    for f in ["spk1_s01.wav", "spk1_s01.julius.lab", "ict_face_arkit.mapping.json"] {
+        std::fs::copy(data(f), dir.path().join(f)).expect("copy test data");
+    }
+    let project = dir.path().join("line.kuchipaku.json");
+    let mut p = Project {
+        audio: Some(dir.path().join("spk1_s01.wav")),
+        alignment: Some(dir.path().join("spk1_s01.julius.lab")),
+        mapping: Some(dir.path().join("ict_face_arkit.mapping.json")),
+        face: face.then(face_path),
+        ..Project::default()
+    };
+    p.settings.fps = 60.0;
+    p.save(&project).expect("save fixture project");
+    Fixture {
+        dir,
+        project,
+        clock: MockTime::default(),
+    }
+}
+
+fn config(fx: &Fixture, path: &Path) -> AppConfig {
+    AppConfig {
+        path: Some(path.to_path_buf()),
+        config_dir: fx.dir.path().join("config"),
+        exit_after: None,
+        playback: Playback::silent(Box::new(fx.clock.clone()), "test: no sound device"),
+        clock: Box::new(fx.clock.clone()),
+    }
+}
+
+fn harness(fx: &Fixture, path: &Path) -> Harness<'static, ViewerApp> {
+    let rs = create_render_state(default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
+    let app = ViewerApp::new(config(fx, path), Some(&rs));
+    let mut h = Harness::builder()
+        .with_size(Vec2::new(1280.0, 720.0))
+        // Real frame times, so double-clicks (< 0.3 s apart) register.
+        .with_step_dt(1.0 / 30.0)
+        .renderer(WgpuTestRenderer::from_render_state(rs))
+        .build_ui_state(|ui, app: &mut ViewerApp| app.ui(ui), app);
+    h.run_steps(4);
+    h
+}
+
+#[allow(dead_code)]
+fn click(h: &mut Harness<'_, ViewerApp>, p: Pos2) {
+    h.hover_at(p);
+    h.step();
+    h.drag_at(p);
+    h.step();
+    h.event(egui::Event::PointerButton {
+        pos: p,
+        button: egui::PointerButton::Primary,
+        pressed: false,
+        modifiers: Modifiers::NONE,
+    });
+    h.step();
+}
+
+fn double_click(h: &mut Harness<'_, ViewerApp>, p: Pos2) {
+    h.hover_at(p);
+    h.step();
+    for _ in 0..2 {
+        h.drag_at(p);
+        h.step();
+        h.event(egui::Event::PointerButton {
+            pos: p,
+            button: egui::PointerButton::Primary,
+            pressed: false,
+            modifiers: Modifiers::NONE,
+        });
+        h.step();
+    }
+    h.step();
+}
+
+fn drag(h: &mut Harness<'_, ViewerApp>, from: Pos2, to: Pos2) {
+    h.hover_at(from);
+    h.step();
+    h.drag_at(from);
+    h.step();
+    for i in 1..=5 {
+        h.hover_at(from + (to - from) * (i as f32 / 5.0));
+        h.step();
+    }
+    h.drop_at(to);
+    h.step();
+    h.step();
+}
+
+/// Mean absolute difference of two images inside a rectangle (in points = pixels here).
+fn region_diff(a: &image::RgbaImage, b: &image::RgbaImage, r: egui::Rect) -> f64 {
+    let mut sum = 0u64;
+    let mut n = 0u64;
+    for y in r.top() as u32..r.bottom() as u32 {
+        for x in r.left() as u32..r.right() as u32 {
+            let (p, q) = (a.get_pixel(x, y), b.get_pixel(x, y));
+            for c in 0..3 {
+                sum += u64::from(p[c].abs_diff(q[c]));
+            }
+            n += 3;
+        }
+    }
+    sum as f64 / n.max(1) as f64
+}
+
+#[test]
+fn add_drag_undo_save_reopen() {
+    let fx = fixture(true);
+    let mut h = harness(&fx, &fx.project);
+    assert!(h.state().doc.problems.is_empty(), "{:?}", h.state().doc.problems);
+    assert!(h.state().doc.face.is_some());
+    // Playhead in the first あ of ママ (0.3925-0.4725 in the alignment: "m a m a").
+    h.state_mut().playback.seek(0.52);
+    h.run_steps(2);
+    let jaw0 = h.state().weights.get("jawOpen").copied().unwrap_or(0.0);
+    assert!(jaw0 > 0.3, "the analysed あ opens the jaw: {jaw0}");
+    let before_img = h.render().expect("render");
+
+    // Add a γ key by double-clicking the γ lane at value ≈ 1.
+    let lane = h.state().timeline.lane_rect(&CurveId::Gamma).expect("γ lane drawn");
+    let x = h.state().timeline.x_of(0.52).expect("axis");
+    let y_one = lane.bottom() - 3.0 - 0.5 * (lane.height() - 6.0);
+    double_click(&mut h, Pos2::new(x, y_one));
+    let keys = h.state().doc.project.scene.gamma.keys.clone();
+    assert_eq!(keys.len(), 1, "double-click adds one key");
+    assert!((keys[0].value - 1.0).abs() < 0.05, "{:?}", keys[0]);
+    // Snapped to a frame centre.
+    let f = keys[0].t * 60.0 - 0.5;
+    assert!((f - f.round()).abs() < 1e-6, "snapped: {}", keys[0].t);
+
+    // Drag it down to γ ≈ 0.3: the mouth closes most of the way.
+    let k = KeyRef { curve: CurveId::Gamma, index: 0 };
+    let from = h.state().timeline.key_pos(&h.state().doc.project.scene, &k).expect("key drawn");
+    let to = from + Vec2::new(0.0, 0.35 * (lane.height() - 6.0));
+    drag(&mut h, from, to);
+    let moved = h.state().doc.project.scene.gamma.keys.clone();
+    assert_eq!(moved.len(), 1);
+    assert!((moved[0].value - 0.3).abs() < 0.05, "dragged to {:?}", moved[0]);
+    assert_eq!(h.state().history.undo_label(), Some("Move 1 key"));
+    h.run_steps(2);
+    let jaw1 = h.state().weights.get("jawOpen").copied().unwrap_or(0.0);
+    assert!((jaw1 - jaw0 * moved[0].value).abs() < 0.02, "jawOpen {jaw0} → {jaw1}");
+    // The face on screen changed around the mouth.
+    let after_img = h.render().expect("render");
+    let face_rect = egui::Rect::from_min_max(Pos2::new(300.0, 150.0), Pos2::new(700.0, 330.0));
+    let d = region_diff(&before_img, &after_img, face_rect);
+    assert!(d > 0.5, "the rendered face did not change (mean diff {d})");
+
+    // Ctrl+S writes the key to the project JSON.
+    h.key_press_modifiers(Modifiers::COMMAND, Key::S);
+    h.run_steps(2);
+    assert!(!h.state().doc.is_dirty());
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&fx.project).expect("read")).expect("json");
+    let saved_keys = json["scene"]["gamma"]["keys"].as_array().expect("keys").clone();
+    assert_eq!(saved_keys.len(), 1);
+    assert!((saved_keys[0]["value"].as_f64().expect("value") - f64::from(moved[0].value)).abs() < 1e-6);
+
+    // Undo brings the key back to where it was, then removes it.
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run_steps(2);
+    assert_eq!(h.state().doc.project.scene.gamma.keys, keys);
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run_steps(2);
+    assert!(h.state().doc.project.scene.gamma.keys.is_empty());
+    let jaw2 = h.state().weights.get("jawOpen").copied().unwrap_or(0.0);
+    assert!((jaw2 - jaw0).abs() < 1e-6);
+    // Redo twice, save, reopen: the same state.
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Y);
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Y);
+    h.run_steps(2);
+    assert_eq!(h.state().doc.project.scene.gamma.keys, moved);
+    h.key_press_modifiers(Modifiers::COMMAND, Key::S);
+    h.run_steps(2);
+    let scene = h.state().doc.project.scene.clone();
+    let settings = h.state().doc.project.settings.clone();
+    drop(h);
+    let h2 = harness(&fx, &fx.project);
+    assert_eq!(h2.state().doc.project.scene, scene);
+    assert_eq!(h2.state().doc.project.settings, settings);
+    assert!(!h2.state().doc.is_dirty());
+}
+
+#[test]
+fn keyboard_insert_select_delete() {
+    let fx = fixture(false);
+    let mut h = harness(&fx, &fx.project);
+    h.state_mut().playback.seek(1.0);
+    h.run_steps(1);
+    h.key_press(Key::I);
+    h.run_steps(2);
+    assert_eq!(h.state().doc.project.scene.gamma.keys.len(), 1);
+    assert!(h.state().doc.is_dirty());
+    // I selected the new key; Del deletes it.
+    h.key_press(Key::Delete);
+    h.run_steps(2);
+    assert!(h.state().doc.project.scene.gamma.keys.is_empty());
+    // Space plays on the silent clock.
+    h.key_press(Key::Space);
+    h.run_steps(1);
+    assert!(h.state().playback.is_playing());
+    fx.clock.advance(0.5);
+    h.run_steps(1);
+    let t = h.state_mut().playback.position();
+    assert!((t - 1.5).abs() < 1e-6, "{t}");
+    h.key_press(Key::Space);
+    h.run_steps(1);
+    assert!(!h.state().playback.is_playing());
+}
+
+#[test]
+fn snapshot_main_window() {
+    let fx = fixture(true);
+    let mut h = harness(&fx, &fx.project);
+    {
+        let app = h.state_mut();
+        app.playback.seek(0.52);
+        let scene = &mut app.doc.project.scene;
+        for (t, v) in [(0.3, 1.0), (0.9, 1.4), (1.8, 0.7)] {
+            scene.gamma.insert(kuchipaku_morph::Key { t, value: v, interp: kuchipaku_morph::Interp::Smooth });
+        }
+        let mut joy = kuchipaku_morph::Curve::constant(0.0);
+        joy.insert(kuchipaku_morph::Key { t: 1.0, value: 0.0, interp: kuchipaku_morph::Interp::Linear });
+        joy.insert(kuchipaku_morph::Key { t: 2.5, value: 0.8, interp: kuchipaku_morph::Interp::Linear });
+        scene.emotions.insert("joy".into(), joy);
+    }
+    h.run_steps(3);
+    h.snapshot("main_window");
+}
+
+#[test]
+fn snapshot_missing_files_and_help() {
+    let fx = fixture(false);
+    let path = fx.dir.path().join("missing.kuchipaku.json");
+    std::fs::write(
+        &path,
+        r#"{"format":"kuchipaku-project","version":1,"audio":"gone.wav","face":"gone.glb",
+            "alignment":"spk1_s01.julius.lab","mapping":"ict_face_arkit.mapping.json"}"#,
+    )
+    .expect("write");
+    let mut h = harness(&fx, &path);
+    let problems: Vec<_> = h.state().doc.problems.iter().map(|(k, _)| k.label()).collect();
+    assert_eq!(problems, ["audio", "face"]);
+    h.run_steps(2);
+    h.snapshot("missing_files");
+    h.key_press(Key::F1);
+    h.run_steps(3);
+    h.snapshot("help");
+}
+
+#[test]
+fn corrupt_and_future_projects_show_a_message_and_stay_untouched() {
+    let fx = fixture(false);
+    let bad = fx.dir.path().join("bad.kuchipaku.json");
+    let future = fx.dir.path().join("future.kuchipaku.json");
+    std::fs::write(&bad, "{\"format\": \"kuchipaku-project\", \"version\": 1, ").expect("write");
+    let future_text = r#"{"format":"kuchipaku-project","version":99}"#;
+    std::fs::write(&future, future_text).expect("write");
+    let mut h = harness(&fx, &fx.project);
+    h.state_mut().open(&bad);
+    h.run_steps(2);
+    assert!(h.state().status().0.contains("not a valid kuchipaku project"), "{:?}", h.state().status());
+    assert!(h.query_all_by_label_contains("not a valid kuchipaku project").count() >= 1, "shown in the UI");
+    h.state_mut().open(&future);
+    h.run_steps(2);
+    assert!(h.query_all_by_label_contains("version 99 is newer").count() >= 1, "shown in the UI");
+    // The open project is still the good one, and saving it does not touch the others.
+    assert_eq!(h.state().doc.path.as_deref(), Some(fx.project.as_path()));
+    assert_eq!(std::fs::read_to_string(&future).expect("read"), future_text);
+    // Undecodable audio: a message, no panic.
+    let noise = fx.dir.path().join("noise.wav");
+    std::fs::write(&noise, b"RIFF\x10\x00\x00\x00WAVEjunkjunkjunk").expect("write");
+    h.state_mut().open(&noise);
+    h.run_steps(2);
+    let problems = &h.state().doc.problems;
+    assert!(problems.iter().any(|(k, m)| k.label() == "audio" && m.contains("noise.wav")), "{problems:?}");
+}
