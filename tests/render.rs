@@ -116,3 +116,35 @@ fn export_writes_a_weights_animation() {
     let channels = anims[0]["channels"].as_array().expect("channels");
     assert!(channels.iter().any(|c| c["target"]["path"] == "weights"));
 }
+
+#[test]
+fn a_range_renders_to_a_folder_or_a_contact_sheet() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let t = track(dir.path());
+    let frames = dir.path().join("frames");
+    let base = |out: &Path| {
+        let mut c = bin();
+        c.args(["render", "--face"])
+            .arg(assets().join("face/ict_face_arkit.glb"))
+            .arg("--track")
+            .arg(&t)
+            .args(["--frames", "20..26", "--size", "64x48", "-o"])
+            .arg(out);
+        c
+    };
+    ok(base(&frames).output().expect("runs"));
+    let mut names: Vec<String> = std::fs::read_dir(&frames)
+        .expect("folder")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names.first().map(String::as_str), Some("frame_00020.png"));
+    assert_eq!(names.len(), 6);
+    let sheet = dir.path().join("sheet.png");
+    ok(base(&sheet)
+        .args(["--every", "2", "--columns", "2"])
+        .output()
+        .expect("runs"));
+    let img = image::open(&sheet).expect("png");
+    assert_eq!((img.width(), img.height()), (128, 96), "3 frames in rows of 2");
+}

@@ -25,10 +25,17 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("60s_speech");
     g.sample_size(10);
     g.throughput(Throughput::Elements(60));
-    let opts = AcousticOptions { fps: 60.0, ..Default::default() };
-    g.bench_function("analyze_60fps", |b| b.iter(|| analyze_acoustic(&audio, &opts).expect("analyze")));
+    let opts = AcousticOptions {
+        fps: 60.0,
+        ..Default::default()
+    };
+    g.bench_function("analyze_60fps", |b| {
+        b.iter(|| analyze_acoustic(&audio, &opts).expect("analyze"))
+    });
     let fo = FormantOptions::default();
-    g.bench_function("formants_10ms", |b| b.iter(|| analyze_formants(&audio, &fo).expect("formants")));
+    g.bench_function("formants_10ms", |b| {
+        b.iter(|| analyze_formants(&audio, &fo).expect("formants"))
+    });
     g.finish();
 }
 

@@ -47,7 +47,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     s.truncate(60 * 16000);
     let audio = Audio::new(s, 16000)?;
     let tmp = std::env::temp_dir().join(format!("kuchipaku_bench_{}.wav", std::process::id()));
-    let spec = hound::WavSpec { channels: 1, sample_rate: 16000, bits_per_sample: 16, sample_format: hound::SampleFormat::Int };
+    let spec = hound::WavSpec {
+        channels: 1,
+        sample_rate: 16000,
+        bits_per_sample: 16,
+        sample_format: hound::SampleFormat::Int,
+    };
     let mut w = hound::WavWriter::create(&tmp, spec)?;
     for v in &audio.samples {
         w.write_sample((v * 32767.0) as i16)?;
@@ -57,7 +62,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let t_formants = median_time(|| {
         let _ = analyze_formants(&audio, &fo);
     });
-    let ao = AcousticOptions { fps: 60.0, ..Default::default() };
+    let ao = AcousticOptions {
+        fps: 60.0,
+        ..Default::default()
+    };
     let t_analyze = median_time(|| {
         let _ = analyze_acoustic(&audio, &ao);
     });
@@ -69,12 +77,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dur = audio.duration_s();
     println!("| what (60 s of speech, one core) | seconds | × real time |");
     println!("|---|---|---|");
-    println!("| kuchipaku formants, 10 ms step | {t_formants:.4} | {:.0} |", dur / t_formants);
-    println!("| kuchipaku analyze, 60 fps | {t_analyze:.4} | {:.0} |", dur / t_analyze);
+    println!(
+        "| kuchipaku formants, 10 ms step | {t_formants:.4} | {:.0} |",
+        dur / t_formants
+    );
+    println!(
+        "| kuchipaku analyze, 60 fps | {t_analyze:.4} | {:.0} |",
+        dur / t_analyze
+    );
     match praat {
         Ok(o) if o.status.success() => {
             let t: f64 = String::from_utf8_lossy(&o.stdout).trim().parse()?;
-            println!("| Praat To Formant (burg), parselmouth | {t:.4} | {:.0} |", dur / t);
+            println!(
+                "| Praat To Formant (burg), parselmouth | {t:.4} | {:.0} |",
+                dur / t
+            );
             println!("\nformants speed-up over Praat: {:.1}×", t / t_formants);
         }
         _ => println!("| Praat (parselmouth not available) | – | – |"),

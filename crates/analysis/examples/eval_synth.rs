@@ -47,6 +47,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(v) = env("KP_MISS") {
         opts.tracker.missing_cost = v;
     }
+    if let Some(v) = env("KP_LAG") {
+        opts.lag_window_hz = v;
+    }
     if let Some(v) = env("KP_BW") {
         opts.max_bandwidth_hz = v;
     }

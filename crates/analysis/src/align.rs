@@ -3,7 +3,7 @@
 //! Every reader produces the same [`Alignment`]: segments in seconds on the audio's timeline, with
 //! the 1-based source line each came from, so later checks (labels past the audio end, unknown
 //! phones) can name the line. Readers never panic on bad input; they return
-//! [`Error::Alignment`](crate::Error::Alignment) naming the file and line.
+//! [`crate::Error::Alignment`] naming the file and line.
 //!
 //! Time conventions:
 //! - Julius segmentation-kit `.lab` times are kept as written (the kit adds 12.5 ms to every time

@@ -256,7 +256,8 @@ fn wav_header_sane(r: &mut Box<dyn MediaSource>) -> std::result::Result<(), Stri
             return check_rate(rate);
         }
         let skip = i64::from(size) + i64::from(size & 1);
-        r.seek(std::io::SeekFrom::Current(skip)).map_err(|e| e.to_string())?;
+        r.seek(std::io::SeekFrom::Current(skip))
+            .map_err(|e| e.to_string())?;
     }
     Err("WAV file has no fmt chunk".into())
 }

@@ -204,7 +204,8 @@ impl Calibration {
             }
         }
         let (ceiling, formants) = calibration_formants(&audios, &clips)?;
-        check_formant_order(&formants, &paths)?;
+        let high: Vec<f32> = clips.iter().map(|c| c.high_ratio).collect();
+        check_formant_order(&formants, &high, &paths)?;
         let vowels = (0..5)
             .map(|i| VowelProfile {
                 vowel: VOWELS[i].to_owned(),
@@ -368,9 +369,11 @@ fn calibration_formants(audios: &[Audio], clips: &[Clip]) -> Result<(f64, Vec<[O
     Ok((ceiling, formants))
 }
 
-/// Rejects a set whose formants contradict the vowel labels in ways no voice produces: /a/ must
-/// have a higher F1 than /i/ and /u/, /i/ a higher F2 than /o/.
-fn check_formant_order(f: &[[Option<f32>; 3]], paths: &[&Path; 5]) -> Result<()> {
+/// Rejects a set whose formants contradict the vowel labels in ways no voice produces. Formant
+/// tracks of high voices are unreliable, so each rule needs two cues that agree: /a/ is rejected
+/// when its F1 is below that of /i/ or /u/ *and* of /o/. An /i/ whose F2 and high-band energy are
+/// both below /o/'s is only warned about: the high voice of the corpus (f0 ≈ 450 Hz) does that.
+fn check_formant_order(f: &[[Option<f32>; 3]], high: &[f32], paths: &[&Path; 5]) -> Result<()> {
     let f1 = |i: usize| f[i][0];
     let f2 = |i: usize| f[i][1];
     let bad = |i: usize, why: String| {
@@ -379,15 +382,23 @@ fn check_formant_order(f: &[[Option<f32>; 3]], paths: &[&Path; 5]) -> Result<()>
             format!("does not sound like /{}/: {why}", VOWELS[i]),
         ))
     };
-    if let (Some(a), Some(i), Some(u)) = (f1(0), f1(1), f1(2))
+    if let (Some(a), Some(i), Some(u), Some(o)) = (f1(0), f1(1), f1(2), f1(4))
         && a < i.max(u) * 0.9
+        && a < o
     {
-        return bad(0, format!("F1 {a:.0} Hz is below /i/ ({i:.0}) or /u/ ({u:.0})"));
+        return bad(
+            0,
+            format!("F1 {a:.0} Hz is below /i/ ({i:.0}) or /u/ ({u:.0}), and /o/ ({o:.0})"),
+        );
     }
     if let (Some(i), Some(o)) = (f2(1), f2(4))
         && i < o
+        && high[1] < high[4]
     {
-        return bad(1, format!("F2 {i:.0} Hz is below /o/ ({o:.0})"));
+        log::warn!(
+            "{}: F2 {i:.0} Hz is below /o/ ({o:.0}) and so is its energy above 1 kHz; is it /i/?",
+            paths[1].display()
+        );
     }
     Ok(())
 }

@@ -15,9 +15,9 @@ use crate::audio::Audio;
 use crate::frame::{extract, frame_centre, frame_count, gaussian_window, pre_emphasize};
 use crate::lpc;
 use crate::roots::roots_from;
-use realfft::num_complex::Complex64;
 use crate::tracker::{Candidate, TrackerOptions, track};
 use crate::{Error, Result};
+use realfft::num_complex::Complex64;
 use std::io::{self, Write};
 
 /// Which LPC method estimates the all-pole model.
@@ -49,6 +49,9 @@ pub struct FormantOptions {
     pub method: LpcMethod,
     /// Poles wider than this are not formant candidates (they model spectral tilt).
     pub max_bandwidth_hz: f64,
+    /// Gaussian lag window (Hz) of the autocorrelation method (0 = none); see
+    /// [`lpc::autocorrelation_lpc_lag`].
+    pub lag_window_hz: f64,
     /// Frames quieter than this (dB below the file's loudest frame) have no formants.
     pub silence_db: f32,
     /// Choose the ceiling per file among `max_formant_hz·{0.82 … 1.18}`.
@@ -67,6 +70,7 @@ impl Default for FormantOptions {
             pre_emphasis_hz: 50.0,
             method: LpcMethod::Autocorrelation,
             max_bandwidth_hz: 1500.0,
+            lag_window_hz: 0.0,
             silence_db: 45.0,
             auto_ceiling: false,
             tracker: TrackerOptions::default(),
@@ -134,6 +138,7 @@ pub(crate) struct CandidateAnalyser {
     window: Vec<f64>,
     pre_emph_hz: f64,
     max_bw: f64,
+    lag_window_hz: f64,
     ceiling: f64,
     buf: Vec<f64>,
     /// The previous frame's roots: the start of the next search.
@@ -141,22 +146,17 @@ pub(crate) struct CandidateAnalyser {
 }
 
 impl CandidateAnalyser {
-    pub fn new(
-        fs: f64,
-        window_s: f64,
-        order: usize,
-        method: LpcMethod,
-        pre_emph_hz: f64,
-        max_bw: f64,
-    ) -> Self {
-        let n = ((2.0 * window_s * fs).round() as usize).max(order + 2);
+    pub fn new(fs: f64, opts: &FormantOptions) -> Self {
+        let order = opts.order();
+        let n = ((2.0 * opts.window_s * fs).round() as usize).max(order + 2);
         Self {
             fs,
             order,
-            method,
+            method: opts.method,
             window: gaussian_window(n),
-            pre_emph_hz,
-            max_bw,
+            pre_emph_hz: opts.pre_emphasis_hz,
+            max_bw: opts.max_bandwidth_hz,
+            lag_window_hz: opts.lag_window_hz,
             ceiling: fs / 2.0,
             buf: vec![0.0; n],
             last_roots: Vec::new(),
@@ -184,7 +184,9 @@ impl CandidateAnalyser {
         }
         let model = match self.method {
             LpcMethod::Burg => lpc::burg(&self.buf, self.order),
-            LpcMethod::Autocorrelation => lpc::autocorrelation_lpc(&self.buf, self.order),
+            LpcMethod::Autocorrelation => {
+                lpc::autocorrelation_lpc_lag(&self.buf, self.order, self.lag_window_hz, self.fs)
+            }
         };
         let Some(model) = model else { return };
         let init = (!self.last_roots.is_empty()).then_some(self.last_roots.as_slice());
@@ -246,14 +248,7 @@ fn raw_frames(
     let x = audio.resampled(fs_out)?;
     let fs = f64::from(fs_out);
     let n = frame_count(audio.duration_s(), opts.step_s);
-    let mut an = CandidateAnalyser::new(
-        fs,
-        opts.window_s,
-        opts.order(),
-        opts.method,
-        opts.pre_emphasis_hz,
-        opts.max_bandwidth_hz,
-    );
+    let mut an = CandidateAnalyser::new(fs, opts);
     let eff = ((opts.window_s * fs).round() as usize).max(1);
     let mut candidates = Vec::with_capacity(n);
     let mut loud = Vec::with_capacity(n);

@@ -94,7 +94,12 @@ fn dot_and_energy(a: &[f64], b: &[f64]) -> (f64, f64) {
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let mut acc = [0.0f64; 4];
     let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
     for (x, y) in ca.zip(cb) {
         for l in 0..4 {
             acc[l] += x[l] * y[l];
@@ -154,6 +159,25 @@ pub fn autocorrelation_lpc(x: &[f64], order: usize) -> Option<Lpc> {
     let mut r = autocorrelation(x, order);
     // A tiny white-noise floor keeps the recursion well conditioned on near-digital-silence.
     r[0] *= 1.0 + 1e-9;
+    levinson(&r)
+}
+
+/// Autocorrelation-method LPC with a Gaussian lag window: `r[k]·exp(−½(2π·width·k/fs)²)`,
+/// which convolves the power spectrum with a Gaussian of `width_hz` standard deviation. That
+/// smears the harmonics of the voice, so poles no longer lock onto single harmonics (the F1
+/// bias of high voices), at the price of slightly wider bandwidths.
+pub fn autocorrelation_lpc_lag(x: &[f64], order: usize, width_hz: f64, fs: f64) -> Option<Lpc> {
+    if x.len() <= order {
+        return None;
+    }
+    let mut r = autocorrelation(x, order);
+    r[0] *= 1.0 + 1e-9;
+    if width_hz > 0.0 {
+        let c = 2.0 * std::f64::consts::PI * width_hz / fs;
+        for (k, v) in r.iter_mut().enumerate().skip(1) {
+            *v *= (-0.5 * (c * k as f64).powi(2)).exp();
+        }
+    }
     levinson(&r)
 }
 

@@ -5,7 +5,7 @@
 //! acoustic track informing vowel openness. Keys are reduced when `max_error` is given.
 
 use crate::acoustic::{AcousticOptions, analyze_acoustic};
-use crate::align::{check_duration, read_alignment};
+use crate::align::{Format, check_duration, read_alignment};
 use crate::calibration::Calibration;
 use crate::julius;
 use crate::keyframes::reduce;
@@ -28,12 +28,14 @@ pub struct AnalyzeOptions {
     pub alignment: Option<PathBuf>,
     /// TextGrid tier / MLF entry to read from the alignment.
     pub tier: Option<String>,
-    /// Visual lead in ms (default [`DEFAULT_LEAD_MS`]).
+    /// Visual lead in ms (default [`DEFAULT_LEAD_MS`]). `timing.lead_ms` works too: whichever
+    /// is changed from the default is used.
     pub lead_ms: f64,
     /// Reduce to keys within this error (weights), e.g. 0.02.
     pub max_error: Option<f32>,
-    /// The alignment is Julius output made from this audio with zero stripping on (the kit's
-    /// default): put the deleted time back.
+    /// Put back the time Julius's zero stripping (its default) deleted, when the alignment is
+    /// Julius output: a `-palign` log, or a `.lab` on the kit's 10 ms + 12.5 ms grid. Other
+    /// alignments are never touched. Default on.
     pub julius_fix: bool,
     /// Also subtract the kit's late bias (ms), e.g. [`julius::JULIUS_LATE_BIAS_MS`]. Off by
     /// default: on the corpus it moves boundaries closer to the truth but does not improve the
@@ -41,7 +43,7 @@ pub struct AnalyzeOptions {
     pub julius_bias_ms: Option<f64>,
     /// A per-character phone map laid over the built-in one.
     pub phone_map: Option<PathBuf>,
-    /// The remaining timing parameters (`fps` and `lead_ms` above take precedence).
+    /// The remaining timing parameters (`fps` above takes precedence).
     pub timing: TimingOptions,
 }
 
@@ -55,12 +57,37 @@ impl Default for AnalyzeOptions {
             tier: None,
             lead_ms: DEFAULT_LEAD_MS,
             max_error: None,
-            julius_fix: false,
+            julius_fix: true,
             julius_bias_ms: None,
             phone_map: None,
             timing: TimingOptions::default(),
         }
     }
+}
+
+/// Julius (and the segmentation-kit) only reads 16 kHz audio.
+const JULIUS_RATE: u32 = 16_000;
+
+/// The zero runs Julius deleted from this audio, and whether they are exact (the file is the
+/// 16 kHz 16-bit WAV Julius read) or found on a 16-bit rendering of the decoded audio.
+fn zero_runs(path: &Path, audio: &crate::audio::Audio) -> (Vec<julius::ZeroRun>, bool) {
+    if let Ok((samples, rate)) = julius::read_i16(path)
+        && rate == JULIUS_RATE
+    {
+        return (julius::find_zero_runs(&samples), true);
+    }
+    let at16 = if audio.sample_rate == JULIUS_RATE {
+        None
+    } else {
+        audio.resampled(JULIUS_RATE).ok()
+    };
+    let src = at16.as_ref().unwrap_or(audio);
+    let samples: Vec<i16> = src
+        .samples
+        .iter()
+        .map(|x| (f64::from(*x) * 32767.0).round().clamp(-32768.0, 32767.0) as i16)
+        .collect();
+    (julius::find_zero_runs(&samples), false)
 }
 
 /// Analyses `audio_path` into a track (see the module docs). Warnings (tolerated alignment
@@ -87,28 +114,37 @@ pub fn analyze(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Track> {
             let mut al = read_alignment(path, opts.tier.as_deref())?;
             let mut timing = opts.timing.clone();
             timing.fps = opts.fps;
-            timing.lead_ms = opts.lead_ms;
+            // Either field may carry the user's lead: the one changed from the default wins.
+            if opts.lead_ms != DEFAULT_LEAD_MS {
+                timing.lead_ms = opts.lead_ms;
+            }
             if let Some(map) = &opts.phone_map {
                 timing.phones = PhoneMap::with_overrides(map)?;
             }
-            if opts.julius_fix {
-                let (samples, rate) = julius::read_i16(audio_path)?;
-                let rep = julius::repair_zero_strip(&mut al, &samples, rate);
-                log::info!(
-                    "{}: Julius zero-strip repair: {} runs, {} samples put back, times moved up to {:.1} ms",
-                    path.display(),
-                    rep.runs,
-                    rep.samples_removed,
-                    rep.max_shift_s * 1000.0
-                );
-            } else if al.format.is_julius()
-                && julius::looks_like_kit(&al)
-                && let Ok((samples, _)) = julius::read_i16(audio_path)
-            {
-                let runs = julius::find_zero_runs(&samples);
-                if !runs.is_empty() {
+            let is_julius = al.format == Format::JuliusPalign
+                || al.format == Format::Lab && julius::looks_like_kit(&al);
+            if is_julius {
+                let (runs, exact) = zero_runs(audio_path, &audio);
+                if runs.is_empty() {
+                    // Nothing was stripped: the labels are on the audio's timeline already.
+                } else if opts.julius_fix {
+                    let rep = julius::repair_with_runs(&mut al, &runs, JULIUS_RATE);
+                    log::info!(
+                        "{}: Julius zero-strip repair: {} runs, {} samples put back, times moved up to {:.1} ms",
+                        path.display(),
+                        rep.runs,
+                        rep.samples_removed,
+                        rep.max_shift_s * 1000.0
+                    );
+                    if !exact {
+                        al.warnings.push(format!(
+                            "{}: the audio is not the 16 kHz 16-bit WAV Julius read; zero runs were found on a 16-bit rendering of it, so the repair may be off by a few samples",
+                            audio_path.display()
+                        ));
+                    }
+                } else {
                     al.warnings.push(format!(
-                        "{}: looks like Julius segmentation-kit output, and the audio holds {} runs of zero samples that Julius deletes by default: later labels are early; use --julius-fix",
+                        "{}: Julius output, and the audio holds {} runs of zero samples that Julius deletes by default: later labels are early (the Julius fix is off)",
                         path.display(),
                         runs.len()
                     ));

@@ -5,7 +5,7 @@
 //! any start, and complex roots come in conjugate pairs: a complex root is deflated together
 //! with its conjugate as a real quadratic, so only half the roots are searched for.
 
-use realfft::num_complex::Complex64;
+pub use realfft::num_complex::Complex64;
 
 /// All roots of `c[0]·zⁿ + c[1]·zⁿ⁻¹ + … + c[n]` (highest power first).
 ///
@@ -170,9 +170,16 @@ pub fn roots_from(c: &[f64], init: Option<&[Complex64]>) -> Vec<Complex64> {
         return roots(c);
     }
     let mut z: Vec<Complex64> = match init {
-        Some(i) if i.len() == n && i.iter().all(|z| z.re.is_finite() && z.im.is_finite()) => i.to_vec(),
+        Some(i) if i.len() == n && i.iter().all(|z| z.re.is_finite() && z.im.is_finite()) => {
+            i.to_vec()
+        }
         _ => (0..n)
-            .map(|k| Complex64::from_polar(0.9, (k as f64 + 0.25) * 2.0 * std::f64::consts::PI / n as f64))
+            .map(|k| {
+                Complex64::from_polar(
+                    0.9,
+                    (k as f64 + 0.25) * 2.0 * std::f64::consts::PI / n as f64,
+                )
+            })
             .collect(),
     };
     // Converged roots stop moving (a relative step of 1e-10 is 5e-7 Hz at a 5.5 kHz ceiling).
@@ -217,4 +224,3 @@ pub fn roots_from(c: &[f64], init: Option<&[Complex64]>) -> Vec<Complex64> {
     }
     roots(c)
 }
-

@@ -198,8 +198,8 @@ impl StreamAnalyzer {
         }
         // Keep only the samples the next window still needs (once per call: draining per
         // sub-frame would be quadratic in a long block).
-        let keep_from = ((self.next_sub as f64 + 0.5) * self.sub_step * fs).round() as isize
-            - (n / 2) as isize;
+        let keep_from =
+            ((self.next_sub as f64 + 0.5) * self.sub_step * fs).round() as isize - (n / 2) as isize;
         if keep_from > self.buf_start as isize {
             let drop = ((keep_from as usize) - self.buf_start).min(self.buf.len());
             self.buf.drain(..drop);

@@ -11,7 +11,10 @@ fn sample() -> PathBuf {
 }
 
 fn calib_paths() -> Vec<PathBuf> {
-    ["a", "i", "u", "e", "o"].iter().map(|v| sample().join(format!("calib/spk1_vowel_{v}.wav"))).collect()
+    ["a", "i", "u", "e", "o"]
+        .iter()
+        .map(|v| sample().join(format!("calib/spk1_vowel_{v}.wav")))
+        .collect()
 }
 
 fn calibration() -> Calibration {
@@ -40,21 +43,35 @@ fn calibration_rejects_silent_and_duplicate_clips() {
     let p = calib_paths();
     let dir = tempfile::tempdir().expect("tmp");
     let silent = dir.path().join("silent.wav");
-    let spec = hound::WavSpec { channels: 1, sample_rate: 16000, bits_per_sample: 16, sample_format: hound::SampleFormat::Int };
+    let spec = hound::WavSpec {
+        channels: 1,
+        sample_rate: 16000,
+        bits_per_sample: 16,
+        sample_format: hound::SampleFormat::Int,
+    };
     let mut w = hound::WavWriter::create(&silent, spec).expect("wav");
     for _ in 0..8000 {
         w.write_sample(0i16).expect("sample");
     }
     w.finalize().expect("finalize");
-    let e = Calibration::from_recordings([&p[0], &silent, &p[2], &p[3], &p[4]]).expect_err("silent");
-    assert!(e.to_string().contains("silent.wav") && e.to_string().contains("silent"), "{e}");
+    let e =
+        Calibration::from_recordings([&p[0], &silent, &p[2], &p[3], &p[4]]).expect_err("silent");
+    assert!(
+        e.to_string().contains("silent.wav") && e.to_string().contains("silent"),
+        "{e}"
+    );
     // /a/ recorded where /i/ should be.
-    let e = Calibration::from_recordings([&p[0], &p[0], &p[2], &p[3], &p[4]]).expect_err("duplicate");
+    let e =
+        Calibration::from_recordings([&p[0], &p[0], &p[2], &p[3], &p[4]]).expect_err("duplicate");
     assert!(e.to_string().contains("same vowel"), "{e}");
 }
 
 /// Frames in the centre 60 % of segments of `phones` in a truth .lab.
-fn centre_frames(lab: &str, track: &kuchipaku_analysis::Track, phones: &[&str]) -> Vec<(usize, String)> {
+fn centre_frames(
+    lab: &str,
+    track: &kuchipaku_analysis::Track,
+    phones: &[&str],
+) -> Vec<(usize, String)> {
     let mut out = Vec::new();
     for line in lab.lines() {
         let f: Vec<&str> = line.split_whitespace().collect();
@@ -75,14 +92,24 @@ fn centre_frames(lab: &str, track: &kuchipaku_analysis::Track, phones: &[&str]) 
 
 #[test]
 fn vowels_and_closures_on_a_sentence() {
-    let opts = AcousticOptions { fps: 100.0, calibration: Some(calibration()), ..Default::default() };
+    let opts = AcousticOptions {
+        fps: 100.0,
+        calibration: Some(calibration()),
+        ..Default::default()
+    };
     let mut vowel = (0, 0, 0);
     let mut closed = (0, 0);
     for s in ["spk1_s01", "spk1_s05"] {
         let audio = read_audio(&sample().join(format!("{s}.wav"))).expect("wav");
         let track = analyze_acoustic(&audio, &opts).expect("analyze");
         assert_eq!(track.len(), (audio.duration_s() * 100.0).ceil() as usize);
-        assert!(track.weights.iter().flatten().all(|w| w.is_finite() && (0.0..=1.0).contains(w)));
+        assert!(
+            track
+                .weights
+                .iter()
+                .flatten()
+                .all(|w| w.is_finite() && (0.0..=1.0).contains(w))
+        );
         let lab = std::fs::read_to_string(sample().join(format!("{s}.truth.lab"))).expect("lab");
         let vowels = ["a", "i", "u", "e", "o"];
         for (n, ph) in centre_frames(&lab, &track, &vowels) {
@@ -105,9 +132,21 @@ fn vowels_and_closures_on_a_sentence() {
     }
     let pct = |a: usize, b: usize| 100.0 * a as f64 / b as f64;
     assert!(vowel.0 > 100 && closed.0 > 10);
-    assert!(pct(vowel.1, vowel.0) >= 80.0, "right vowel {:.1} %", pct(vowel.1, vowel.0));
-    assert!(pct(closed.1, closed.0) >= 70.0, "closed {:.1} %", pct(closed.1, closed.0));
-    assert!(pct(vowel.2, vowel.0) <= 8.0, "vowels closed {:.1} %", pct(vowel.2, vowel.0));
+    assert!(
+        pct(vowel.1, vowel.0) >= 80.0,
+        "right vowel {:.1} %",
+        pct(vowel.1, vowel.0)
+    );
+    assert!(
+        pct(closed.1, closed.0) >= 70.0,
+        "closed {:.1} %",
+        pct(closed.1, closed.0)
+    );
+    assert!(
+        pct(vowel.2, vowel.0) <= 8.0,
+        "vowels closed {:.1} %",
+        pct(vowel.2, vowel.0)
+    );
 }
 
 #[test]
@@ -115,10 +154,18 @@ fn streaming_equals_offline() {
     let audio = read_audio(&sample().join("spk1_s01.wav")).expect("wav");
     for (fps, rate) in [(60.0, 16000), (24.0, 16000), (100.0, 44100)] {
         let audio = audio.resampled(rate).expect("resample");
-        let opts = AcousticOptions { fps, calibration: Some(calibration()), ..Default::default() };
+        let opts = AcousticOptions {
+            fps,
+            calibration: Some(calibration()),
+            ..Default::default()
+        };
         let offline = analyze_acoustic(&audio, &opts).expect("offline");
         let mut an = StreamAnalyzer::new(rate, opts.clone()).expect("stream");
-        assert!(fps != 60.0 || an.latency_s() <= 0.050, "latency {} s", an.latency_s());
+        assert!(
+            fps != 60.0 || an.latency_s() <= 0.050,
+            "latency {} s",
+            an.latency_s()
+        );
         let mut frames = Vec::new();
         let mut pos = 0;
         let mut step = 1usize;
@@ -143,7 +190,11 @@ fn streaming_equals_offline() {
 
 #[test]
 fn default_calibration_is_usable() {
-    let audio = Audio::new((0..16000).map(|i| (i as f32 * 0.05).sin() * 0.3).collect(), 16000).expect("audio");
+    let audio = Audio::new(
+        (0..16000).map(|i| (i as f32 * 0.05).sin() * 0.3).collect(),
+        16000,
+    )
+    .expect("audio");
     let t = analyze_acoustic(&audio, &AcousticOptions::default()).expect("analyze");
     assert_eq!(t.len(), 60);
     assert_eq!(t.shapes, kuchipaku_analysis::default_shapes());

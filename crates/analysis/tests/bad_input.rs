@@ -15,7 +15,8 @@ fn wav_bytes(spec: hound::WavSpec, samples: &[f32]) -> Vec<u8> {
                 (hound::SampleFormat::Float, _) => w.write_sample(*s).expect("f32"),
                 (_, bits) => {
                     let max = ((1i64 << (bits - 1)) - 1) as f32;
-                    w.write_sample((s.clamp(-1.0, 1.0) * max) as i32).expect("int")
+                    w.write_sample((s.clamp(-1.0, 1.0) * max) as i32)
+                        .expect("int")
                 }
             }
         }
@@ -29,39 +30,76 @@ fn spec(bits: u16, float: bool, rate: u32, channels: u16) -> hound::WavSpec {
         channels,
         sample_rate: rate,
         bits_per_sample: bits,
-        sample_format: if float { hound::SampleFormat::Float } else { hound::SampleFormat::Int },
+        sample_format: if float {
+            hound::SampleFormat::Float
+        } else {
+            hound::SampleFormat::Int
+        },
     }
 }
 
 fn check_track(audio: &Audio) {
     for fps in [24.0, 60.0, 100.0] {
-        let t = analyze_acoustic(audio, &AcousticOptions { fps, ..Default::default() }).expect("analyze");
-        assert_eq!(t.len(), (audio.duration_s() * fps - 1e-9).ceil().max(0.0) as usize);
-        assert!(t.weights.iter().flatten().all(|w| w.is_finite() && (0.0..=1.0).contains(w)));
+        let t = analyze_acoustic(
+            audio,
+            &AcousticOptions {
+                fps,
+                ..Default::default()
+            },
+        )
+        .expect("analyze");
+        assert_eq!(
+            t.len(),
+            (audio.duration_s() * fps - 1e-9).ceil().max(0.0) as usize
+        );
+        assert!(
+            t.weights
+                .iter()
+                .flatten()
+                .all(|w| w.is_finite() && (0.0..=1.0).contains(w))
+        );
         assert!(t.loudness_db.iter().all(|l| l.is_finite()));
     }
     let f = analyze_formants(audio, &FormantOptions::default()).expect("formants");
-    assert!(f.iter().all(|f| f.f.iter().chain(&f.b).flatten().all(|v| v.is_finite())));
+    assert!(
+        f.iter()
+            .all(|f| f.f.iter().chain(&f.b).flatten().all(|v| v.is_finite()))
+    );
 }
 
 fn tone(rate: u32, secs: f64) -> Vec<f32> {
     let n = (rate as f64 * secs) as usize;
-    (0..n).map(|i| 0.3 * (2.0 * std::f32::consts::PI * 220.0 * i as f32 / rate as f32).sin()).collect()
+    (0..n)
+        .map(|i| 0.3 * (2.0 * std::f32::consts::PI * 220.0 * i as f32 / rate as f32).sin())
+        .collect()
 }
 
 #[test]
 fn all_bit_depths_and_channels_decode() {
     let x = tone(16000, 0.1);
-    for (bits, float) in [(8, false), (16, false), (24, false), (32, false), (32, true)] {
+    for (bits, float) in [
+        (8, false),
+        (16, false),
+        (24, false),
+        (32, false),
+        (32, true),
+    ] {
         let bytes = wav_bytes(spec(bits, float, 16000, 1), &x);
         let a = decode_bytes(&bytes, Path::new("t.wav")).expect("decode");
         assert_eq!(a.samples.len(), x.len());
         let tol = if bits == 8 { 0.02 } else { 1e-3 };
-        assert!(a.samples.iter().zip(&x).all(|(g, w)| (g - w).abs() < tol), "{bits}-bit");
+        assert!(
+            a.samples.iter().zip(&x).all(|(g, w)| (g - w).abs() < tol),
+            "{bits}-bit"
+        );
     }
     // Stereo with opposite channels downmixes to silence.
     let inter: Vec<f32> = x.iter().flat_map(|v| [*v, -*v]).collect();
-    let a = decode_bytes(&wav_bytes(spec(16, false, 16000, 2), &inter), Path::new("s.wav")).expect("stereo");
+    let a = decode_bytes(
+        &wav_bytes(spec(16, false, 16000, 2), &inter),
+        Path::new("s.wav"),
+    )
+    .expect("stereo");
     assert_eq!(a.samples.len(), x.len());
     assert!(a.samples.iter().all(|v| v.abs() < 1e-3));
 }
@@ -73,7 +111,10 @@ fn silence_zeros_dc_clipping_and_tiny_files() {
     check_track(&Audio::new(vec![0.5; 16000], 16000).expect("dc"));
     let dc_tone: Vec<f32> = tone(16000, 1.0).iter().map(|v| v + 0.4).collect();
     check_track(&Audio::new(dc_tone, 16000).expect("dc+tone"));
-    let clipped: Vec<f32> = tone(16000, 1.0).iter().map(|v| (v * 10.0).clamp(-1.0, 1.0)).collect();
+    let clipped: Vec<f32> = tone(16000, 1.0)
+        .iter()
+        .map(|v| (v * 10.0).clamp(-1.0, 1.0))
+        .collect();
     check_track(&Audio::new(clipped, 16000).expect("clipped"));
     check_track(&Audio::new(vec![0.3], 16000).expect("one sample"));
     check_track(&Audio::new(tone(8000, 1.0), 8000).expect("8k"));
@@ -91,11 +132,31 @@ fn unusable_files_are_named_errors() {
     };
     let cases = [
         ("empty.wav", Vec::new(), "empty"),
-        ("text.wav", b"this is not audio at all, just text".to_vec(), ""),
-        ("nosamples.wav", wav_bytes(spec(16, false, 16000, 1), &[]), "no audio"),
-        ("rate.wav", wav_bytes(spec(16, false, 100, 1), &[0.1; 10]), "sample rate"),
-        ("nan.wav", wav_bytes(spec(32, true, 16000, 1), &[0.1, f32::NAN, 0.2]), "finite"),
-        ("inf.wav", wav_bytes(spec(32, true, 16000, 1), &[0.1, f32::INFINITY]), "finite"),
+        (
+            "text.wav",
+            b"this is not audio at all, just text".to_vec(),
+            "",
+        ),
+        (
+            "nosamples.wav",
+            wav_bytes(spec(16, false, 16000, 1), &[]),
+            "no audio",
+        ),
+        (
+            "rate.wav",
+            wav_bytes(spec(16, false, 100, 1), &[0.1; 10]),
+            "sample rate",
+        ),
+        (
+            "nan.wav",
+            wav_bytes(spec(32, true, 16000, 1), &[0.1, f32::NAN, 0.2]),
+            "finite",
+        ),
+        (
+            "inf.wav",
+            wav_bytes(spec(32, true, 16000, 1), &[0.1, f32::INFINITY]),
+            "finite",
+        ),
     ];
     for (name, bytes, needle) in cases {
         let p = write(name, &bytes);
@@ -104,12 +165,25 @@ fn unusable_files_are_named_errors() {
     }
     let mut trunc = wav_bytes(spec(16, false, 16000, 1), &tone(16000, 0.1));
     trunc.truncate(trunc.len() - 101);
-    let e = read_audio(&write("trunc.wav", &trunc)).expect_err("truncated").to_string();
+    let e = read_audio(&write("trunc.wav", &trunc))
+        .expect_err("truncated")
+        .to_string();
     assert!(e.contains("trunc.wav"), "{e}");
-    let e = read_audio(&dir.path().join("missing.wav")).expect_err("missing").to_string();
+    let e = read_audio(&dir.path().join("missing.wav"))
+        .expect_err("missing")
+        .to_string();
     assert!(e.contains("missing.wav"), "{e}");
     assert!(Audio::new(vec![f32::NAN], 16000).is_err());
-    assert!(analyze_acoustic(&Audio::new(vec![0.0; 10], 16000).expect("a"), &AcousticOptions { fps: 0.0, ..Default::default() }).is_err());
+    assert!(
+        analyze_acoustic(
+            &Audio::new(vec![0.0; 10], 16000).expect("a"),
+            &AcousticOptions {
+                fps: 0.0,
+                ..Default::default()
+            }
+        )
+        .is_err()
+    );
 }
 
 proptest! {

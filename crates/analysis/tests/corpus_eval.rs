@@ -174,7 +174,9 @@ fn corpus_metrics() {
         assert!(dev <= 0.02, "{name}: {dev}");
         max_err = max_err.max(dev);
         keys_total += kf.frames.len();
-        greedy_total += kuchipaku_analysis::keyframes::reduce_greedy(&t30, 0.02).frames.len();
+        greedy_total += kuchipaku_analysis::keyframes::reduce_greedy(&t30, 0.02)
+            .frames
+            .len();
         keys05 += reduce(&t30, 0.05).frames.len();
         secs_total += duration;
     }

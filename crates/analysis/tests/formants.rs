@@ -22,14 +22,29 @@ fn synth_vowels_match_truth() {
         let num = |n: &str| r[col(n)].parse::<f64>().expect(n);
         let audio = read_audio(&dir.join(r[col("file")])).expect("wav");
         let frames = analyze_formants(&audio, &FormantOptions::default()).expect("formants");
-        let steady: Vec<_> =
-            frames.iter().filter(|f| f.time >= num("steady_t0") && f.time <= num("steady_t1")).collect();
+        let steady: Vec<_> = frames
+            .iter()
+            .filter(|f| f.time >= num("steady_t0") && f.time <= num("steady_t1"))
+            .collect();
         assert!(steady.len() > 10);
-        assert!(steady.iter().all(|f| f.f[0].is_some() && f.f[1].is_some()), "{}: empty voiced frame", r[0]);
+        assert!(
+            steady.iter().all(|f| f.f[0].is_some() && f.f[1].is_some()),
+            "{}: empty voiced frame",
+            r[0]
+        );
         // Relative tolerance: tighter at low f0, where harmonics sample the envelope densely.
-        let tol = if num("f0") < 170.0 { [0.05, 0.05] } else { [0.12, 0.05] };
+        let tol = if num("f0") < 170.0 {
+            [0.05, 0.05]
+        } else {
+            [0.12, 0.05]
+        };
         for (k, name) in ["F1", "F2"].iter().enumerate() {
-            let est = median(steady.iter().filter_map(|f| f.f[k].map(f64::from)).collect());
+            let est = median(
+                steady
+                    .iter()
+                    .filter_map(|f| f.f[k].map(f64::from))
+                    .collect(),
+            );
             let truth = num(name);
             assert!(
                 (est - truth).abs() <= tol[k] * truth,
@@ -60,9 +75,18 @@ fn csv_header_and_empty_cells() {
 fn invalid_options_are_errors() {
     let audio = kuchipaku_analysis::audio::Audio::new(vec![0.1; 1600], 16000).expect("audio");
     for o in [
-        FormantOptions { step_s: 0.0, ..Default::default() },
-        FormantOptions { window_s: f64::NAN, ..Default::default() },
-        FormantOptions { max_formant_hz: 50.0, ..Default::default() },
+        FormantOptions {
+            step_s: 0.0,
+            ..Default::default()
+        },
+        FormantOptions {
+            window_s: f64::NAN,
+            ..Default::default()
+        },
+        FormantOptions {
+            max_formant_hz: 50.0,
+            ..Default::default()
+        },
     ] {
         assert!(analyze_formants(&audio, &o).is_err());
     }

@@ -166,11 +166,31 @@ fn pipeline_with_truth_and_julius_alignments() {
     let plain = analyze(
         &wav,
         &AnalyzeOptions {
+            julius_fix: false,
             alignment: Some(jpath),
             ..AnalyzeOptions::default()
         },
     )
     .expect("plain");
+    // The fix never touches alignments that are not Julius output.
+    let truth_off = analyze(
+        &wav,
+        &AnalyzeOptions {
+            julius_fix: false,
+            alignment: Some(truth_path.clone()),
+            ..AnalyzeOptions::default()
+        },
+    )
+    .expect("truth");
+    let truth_on = analyze(
+        &wav,
+        &AnalyzeOptions {
+            alignment: Some(truth_path),
+            ..AnalyzeOptions::default()
+        },
+    )
+    .expect("truth");
+    assert_eq!(truth_on.weights, truth_off.weights);
     assert_eq!(fixed.len(), plain.len());
     assert_ne!(fixed.weights, plain.weights);
 }

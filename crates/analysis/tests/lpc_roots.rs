@@ -8,7 +8,9 @@ fn ar_process(a: &[f64], n: usize) -> Vec<f64> {
     let mut x = vec![0.0; n];
     let mut seed = 12345u64;
     for i in 0..n {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         let e = ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5;
         let mut v = e;
         for (k, ak) in a.iter().enumerate().skip(1) {
@@ -67,7 +69,10 @@ fn lpc_rejects_silence_and_short_frames() {
 #[test]
 fn roots_of_known_polynomials() {
     // (z − 1)(z − 2)(z − 3) = z³ − 6z² + 11z − 6
-    let mut r: Vec<f64> = roots(&[1.0, -6.0, 11.0, -6.0]).iter().map(|z| z.re).collect();
+    let mut r: Vec<f64> = roots(&[1.0, -6.0, 11.0, -6.0])
+        .iter()
+        .map(|z| z.re)
+        .collect();
     r.sort_by(f64::total_cmp);
     for (g, w) in r.iter().zip([1.0, 2.0, 3.0]) {
         assert!((g - w).abs() < 1e-10, "{r:?}");
@@ -76,7 +81,9 @@ fn roots_of_known_polynomials() {
     let z = roots(&known_a());
     assert_eq!(z.len(), 4);
     for (rad, th) in [(0.95f64, 0.3f64), (0.9, 1.2)] {
-        let hit = z.iter().any(|z| (z.norm() - rad).abs() < 1e-9 && (z.im.atan2(z.re) - th).abs() < 1e-9);
+        let hit = z
+            .iter()
+            .any(|z| (z.norm() - rad).abs() < 1e-9 && (z.im.atan2(z.re) - th).abs() < 1e-9);
         assert!(hit, "pole {rad}∠{th} missing from {z:?}");
     }
     // Degree 12 with widely spread roots, checked by residual.
@@ -98,4 +105,26 @@ fn roots_of_known_polynomials() {
     assert!(roots(&[]).is_empty());
     assert!(roots(&[0.0, 0.0, 5.0]).is_empty());
     assert!(roots(&[1.0, f64::NAN, 1.0]).is_empty());
+}
+
+#[test]
+fn aberth_matches_laguerre_cold_and_warm() {
+    use kuchipaku_analysis::roots::roots_from;
+    let key = |z: &kuchipaku_analysis::roots::Complex64| (z.im.atan2(z.re) * 1e6).round() as i64;
+    let a = known_a();
+    let mut want = roots(&a);
+    want.sort_by_key(key);
+    for init in [
+        None,
+        Some(want.iter().map(|z| z * 1.02).collect::<Vec<_>>()),
+    ] {
+        let mut got = roots_from(&a, init.as_deref());
+        got.sort_by_key(key);
+        assert_eq!(got.len(), want.len());
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - w).norm() < 1e-9, "{got:?} vs {want:?}");
+        }
+    }
+    // A start of the wrong length is ignored, not trusted.
+    assert_eq!(roots_from(&a, Some(&want[..2])).len(), 4);
 }

@@ -6,6 +6,8 @@ use crate::error::Result;
 
 /// More elements than this in one accessor is treated as corrupt (16M vertices × 4 components).
 const MAX_ELEMENTS: u64 = 1 << 24;
+/// Most floats an accessor without a bufferView may expand to (64 MB).
+const MAX_UNBACKED_VALUES: u64 = 1 << 24;
 
 pub(crate) fn components(kind: &str) -> Option<usize> {
     Some(match kind {
@@ -117,6 +119,14 @@ pub(crate) fn read_f32(doc: &Document, index: usize) -> Result<(Vec<f32>, usize)
     })?;
     if a.count > MAX_ELEMENTS {
         return Err(doc.err(format!("{what}: count {} is absurdly large", a.count)));
+    }
+    // Data-backed accessors are bounded by the file's size; one without a bufferView (all zeros
+    // plus sparse values) is not, so cap what it may make us allocate.
+    if a.buffer_view.is_none() && a.count * n as u64 > MAX_UNBACKED_VALUES {
+        return Err(doc.err(format!(
+            "{what}: count {} without a bufferView is absurdly large",
+            a.count
+        )));
     }
     let count = a.count as usize;
     let elem = cs * n;

@@ -3,10 +3,11 @@
 // accumulate: one invocation per sparse delta of the active targets; adds
 //   round(w * delta * scale) into per-vertex i32 accumulators with atomics (order-independent,
 //   so deterministic).
-// resolve: one invocation per vertex; base + acc / scale, normals renormalised, written in the
+// resolve: one invocation per vertex moved this frame or the last (the rest hold their base); base + acc / scale, normals renormalised, written in the
 //   32-byte vertex layout the renderer draws from; the accumulators are zeroed for the next frame.
 
 struct Params {
+    // accumulate: all vertices; resolve: the number of `touched` entries.
     n_vertices: u32,
     n_ranges: u32,
     total: u32,
@@ -53,6 +54,8 @@ struct Vertex {
 // cheaper on some drivers, lavapipe among them); resolve also zeroes it for the next frame, so
 // no separate clear pass runs.
 @group(0) @binding(6) var<storage, read_write> acc_plain: array<i32>;
+// Vertices to resolve this frame (those moved now or last frame); `params.n_vertices` of them.
+@group(0) @binding(7) var<storage, read> touched: array<u32>;
 
 fn quantize(w: f32, d: f32, scale: f32) -> i32 {
     return i32(round(w * d * scale));
@@ -88,10 +91,11 @@ fn accumulate(@builtin(global_invocation_id) gid: vec3<u32>) {
 
 @compute @workgroup_size(64)
 fn resolve(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let v = gid.y * params.row_threads + gid.x;
-    if (v >= params.n_vertices) {
+    let i = gid.y * params.row_threads + gid.x;
+    if (i >= params.n_vertices) {
         return;
     }
+    let v = touched[i];
     let a = v * 6u;
     let b = base[v];
     let dp = vec3<f32>(f32(acc_plain[a + 0u]), f32(acc_plain[a + 1u]), f32(acc_plain[a + 2u]));

@@ -54,8 +54,9 @@ impl DenseGpuBlender {
         }
         let limits = device.limits();
         let per_target = nv as u64 * 32;
-        let max_binding =
-            limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+        let max_binding = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size);
         let per_chunk = (max_binding / per_target) as usize;
         if per_chunk == 0 {
             return Err(Error::Gpu(format!(

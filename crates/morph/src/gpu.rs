@@ -171,6 +171,12 @@ pub struct GpuBlender {
     n_vertices: u32,
     max_dim: u32,
     last_active_deltas: u64,
+    last_touched: u64,
+    touched: wgpu::Buffer,
+    mark: Vec<u32>,
+    stamp: u32,
+    prev_touched: Vec<u32>,
+    full_resolve: bool,
 }
 
 impl GpuBlender {
@@ -222,8 +228,9 @@ impl GpuBlender {
         let delta_bytes = (deltas.len() * std::mem::size_of::<Delta>()) as u64;
         let acc_bytes = n_vertices as u64 * 24;
         let out_bytes = n_vertices as u64 * 32;
-        let max_binding =
-            limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+        let max_binding = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size);
         for (what, b) in [
             ("deltas", delta_bytes),
             ("accumulators", acc_bytes),
@@ -278,6 +285,12 @@ impl GpuBlender {
         let acc = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("kuchipaku accumulators"),
             size: acc_bytes,
+            usage: storage | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let touched = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("kuchipaku touched vertices"),
+            size: n_vertices as u64 * 4,
             usage: storage | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -349,6 +362,7 @@ impl GpuBlender {
                 entry(4, &base_buf),
                 entry(5, &out),
                 entry(6, &acc),
+                entry(7, &touched),
             ],
         });
         Ok(Self {
@@ -369,6 +383,12 @@ impl GpuBlender {
             n_vertices: n_vertices as u32,
             max_dim: limits.max_compute_workgroups_per_dimension,
             last_active_deltas: 0,
+            last_touched: 0,
+            touched,
+            mark: vec![0; n_vertices],
+            stamp: 0,
+            prev_touched: Vec::new(),
+            full_resolve: false,
         })
     }
 
@@ -400,10 +420,41 @@ impl GpuBlender {
         if ranges.is_empty() {
             ranges.push(Range::zeroed());
         }
+        // Vertices to resolve: those the active targets move, plus those moved last frame (now
+        // back to base). Everything else already holds its base value in the output buffer.
+        self.stamp = self.stamp.wrapping_add(1);
+        if self.stamp == 0 {
+            self.mark.iter_mut().for_each(|m| *m = 0);
+            self.stamp = 1;
+        }
+        let mut touched: Vec<u32> = Vec::new();
+        for &(k, _) in &active {
+            for &v in &self.face.targets[k].deltas.vertices {
+                let m = &mut self.mark[v as usize];
+                if *m != self.stamp {
+                    *m = self.stamp;
+                    touched.push(v);
+                }
+            }
+        }
+        let moved_now = touched.len();
+        if self.full_resolve {
+            touched = (0..self.n_vertices).collect();
+            self.full_resolve = false;
+        } else {
+            for &v in &self.prev_touched {
+                let m = &mut self.mark[v as usize];
+                if *m != self.stamp {
+                    *m = self.stamp;
+                    touched.push(v);
+                }
+            }
+        }
+        let n_touched = touched.len() as u32;
         let (ax, ay, arow) = dispatch_size(total, self.max_dim);
-        let (rx, ry, rrow) = dispatch_size(self.n_vertices, self.max_dim);
-        let params = |row_threads| Params {
-            n_vertices: self.n_vertices,
+        let (rx, ry, rrow) = dispatch_size(n_touched, self.max_dim);
+        let params = |count, row_threads| Params {
+            n_vertices: count,
             n_ranges,
             total,
             row_threads,
@@ -415,8 +466,11 @@ impl GpuBlender {
         self.queue
             .write_buffer(&self.ranges, 0, bytemuck::cast_slice(&ranges));
         if total > 0 {
-            self.queue
-                .write_buffer(&self.params, 0, bytemuck::bytes_of(&params(arow)));
+            self.queue.write_buffer(
+                &self.params,
+                0,
+                bytemuck::bytes_of(&params(self.n_vertices, arow)),
+            );
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("kuchipaku accumulate"),
                 timestamp_writes: None,
@@ -425,24 +479,36 @@ impl GpuBlender {
             pass.set_bind_group(0, &self.accumulate_bg, &[]);
             pass.dispatch_workgroups(ax, ay, 1);
         }
-        self.queue
-            .write_buffer(&self.resolve_params, 0, bytemuck::bytes_of(&params(rrow)));
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("kuchipaku resolve"),
-            timestamp_writes: None,
-        });
-        pass.set_pipeline(&self.resolve);
-        pass.set_bind_group(0, &self.resolve_bg, &[]);
-        pass.dispatch_workgroups(rx, ry, 1);
-        drop(pass);
+        if n_touched > 0 {
+            self.queue
+                .write_buffer(&self.touched, 0, bytemuck::cast_slice(&touched));
+            self.queue.write_buffer(
+                &self.resolve_params,
+                0,
+                bytemuck::bytes_of(&params(n_touched, rrow)),
+            );
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("kuchipaku resolve"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&self.resolve);
+            pass.set_bind_group(0, &self.resolve_bg, &[]);
+            pass.dispatch_workgroups(rx, ry, 1);
+        }
+        touched.truncate(moved_now);
+        self.prev_touched = touched;
+        self.last_touched = u64::from(n_touched);
         self.last_active_deltas = u64::from(total);
         self.last_weights = Some(weights.to_vec());
         Ok(true)
     }
 
     /// Forgets the last weights, so the next blend runs even if they are unchanged.
+    /// Also resolves every vertex on the next blend: call it after anything else wrote the
+    /// output buffer (e.g. control-point offsets).
     pub fn invalidate(&mut self) {
         self.last_weights = None;
+        self.full_resolve = true;
     }
 
     /// Blends and submits. The result is in [`GpuBlender::vertex_buffer`] once the queue runs.
@@ -498,10 +564,9 @@ impl GpuBlender {
 
     /// Bytes the last blend read and wrote on the GPU (deltas, atomics, base and output).
     pub fn last_bytes_moved(&self) -> u64 {
-        let n = u64::from(self.n_vertices);
-        // Per delta: 32 B read + 6 atomic read-modify-writes of 4 B. Per vertex (resolve): 24 B
-        // of accumulators read and zeroed, 32 B base read, 32 B written.
-        self.last_active_deltas * (32 + 48) + n * (24 + 24 + 32 + 32)
+        // Per delta: 32 B read + 6 atomic read-modify-writes of 4 B. Per resolved vertex: its
+        // index, 24 B of accumulators read and zeroed, 32 B base read, 32 B written.
+        self.last_active_deltas * (32 + 48) + self.last_touched * (4 + 24 + 24 + 32 + 32)
     }
 
     /// The vertex buffer layout matching [`GpuVertex`].

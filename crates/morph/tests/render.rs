@@ -155,6 +155,8 @@ fn a_o_and_closure_give_three_different_mouths() {
         );
         check_golden(name, img);
     }
+    let sheet = kuchipaku_morph::render::contact_sheet(&images, 3);
+    assert_eq!(sheet.dimensions(), (768, 256));
     // The three mouths differ visibly from each other.
     for i in 0..3 {
         for j in i + 1..3 {

@@ -32,15 +32,28 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ("Home / End", "Playhead to start / end"),
     ("Left / Right", "Previous / next frame"),
     ("F1", "This help"),
-    ("Timeline", "click key: select, Shift/Ctrl+click: add to selection, drag: move (Alt: no snapping)"),
-    ("", "double-click: add key, right-click key: interpolation, drag empty: box select"),
-    ("", "drag ruler: scrub, Ctrl+wheel: zoom, Shift+wheel / middle-drag: pan"),
-    ("Face view", "drag: orbit, wheel: zoom, double-click: reset camera"),
+    (
+        "Timeline",
+        "click key: select, Shift/Ctrl+click: add to selection, drag: move (Alt: no snapping)",
+    ),
+    (
+        "",
+        "double-click: add key, right-click key: interpolation, drag empty: box select",
+    ),
+    (
+        "",
+        "drag ruler: scrub, Ctrl+wheel: zoom, Shift+wheel / middle-drag: pan",
+    ),
+    (
+        "Face view",
+        "drag: orbit, wheel: zoom, double-click: reset camera",
+    ),
 ];
 
 const UNDO: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::Z);
 const REDO: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::Y);
-const REDO2: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND.plus(Modifiers::SHIFT), Key::Z);
+const REDO2: KeyboardShortcut =
+    KeyboardShortcut::new(Modifiers::COMMAND.plus(Modifiers::SHIFT), Key::Z);
 const SAVE: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::S);
 const OPEN: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::O);
 
@@ -72,6 +85,8 @@ struct ExitTimer {
     after: f64,
     start: Option<f64>,
     frames: u64,
+    /// When the run ended, and whether the screenshot (if any) is written.
+    finishing: Option<(f64, std::sync::Arc<std::sync::atomic::AtomicBool>)>,
 }
 
 /// The viewer. [`ViewerApp::ui`] draws one frame; eframe and the kittest harness both call it.
@@ -125,6 +140,7 @@ impl ViewerApp {
                 after,
                 start: None,
                 frames: 0,
+                finishing: None,
             }),
             close_confirmed: false,
             title: String::new(),
@@ -134,7 +150,9 @@ impl ViewerApp {
             Some(p) => app.open(&p),
             None => match assets {
                 Some(a) => app.open_audio(&a.join(document::SAMPLE_AUDIO)),
-                None => app.error("the bundled sample was not found (set KUCHIPAKU_ASSETS to the assets folder)"),
+                None => app.error(
+                    "the bundled sample was not found (set KUCHIPAKU_ASSETS to the assets folder)",
+                ),
             },
         }
         if app.exit.is_some() {
@@ -170,12 +188,18 @@ impl ViewerApp {
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase)
             .unwrap_or_default();
-        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("").to_ascii_lowercase();
+        let name = path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or("")
+            .to_ascii_lowercase();
         if project::is_project_path(path) {
             self.open_project(path);
         } else if matches!(ext.as_str(), "wav" | "flac" | "mp3" | "ogg" | "oga") {
             self.open_audio(path);
-        } else if matches!(ext.as_str(), "lab" | "textgrid" | "mlf" | "tsv") || name.ends_with(".palign.log") {
+        } else if matches!(ext.as_str(), "lab" | "textgrid" | "mlf" | "tsv")
+            || name.ends_with(".palign.log")
+        {
             self.relink(InputKind::Alignment, path.to_path_buf());
         } else if matches!(ext.as_str(), "glb" | "gltf" | "vrm") {
             self.relink(InputKind::Face, path.to_path_buf());
@@ -187,7 +211,10 @@ impl ViewerApp {
             // A JSON that is not named like a project may still be one.
             self.open_project(path);
         } else {
-            self.error(format!("{}: not a project, audio, alignment, face or mapping file", path.display()));
+            self.error(format!(
+                "{}: not a project, audio, alignment, face or mapping file",
+                path.display()
+            ));
         }
     }
 
@@ -201,7 +228,7 @@ impl ViewerApp {
                 if let Some((rec, recovered)) = project::pending_recovery(path) {
                     self.dialog = Dialog::Recovery(rec, Box::new(recovered));
                 }
-                self.info(format!("Opened {}", self.doc.name()));
+                self.opened_message();
             }
             Err(e) => self.error(e.to_string()),
         }
@@ -214,13 +241,39 @@ impl ViewerApp {
         self.set_document(Document::new(p, None));
         let rec = self.recovery_file();
         if let Ok(recovered) = Project::load(&rec)
-            && recovered.audio.as_deref().map(std::path::absolute).and_then(Result::ok)
-                == self.doc.project.audio.as_deref().map(std::path::absolute).and_then(Result::ok)
+            && recovered
+                .audio
+                .as_deref()
+                .map(std::path::absolute)
+                .and_then(Result::ok)
+                == self
+                    .doc
+                    .project
+                    .audio
+                    .as_deref()
+                    .map(std::path::absolute)
+                    .and_then(Result::ok)
             && recovered != self.doc.project
         {
             self.dialog = Dialog::Recovery(rec, Box::new(recovered));
         }
-        self.info(format!("Opened {}", self.doc.name()));
+        self.opened_message();
+    }
+
+    fn opened_message(&mut self) {
+        let name = self.doc.name();
+        if self.doc.problems.is_empty() {
+            self.info(format!("Opened {name}"));
+        } else {
+            let kinds: Vec<&str> = self.doc.problems.iter().map(|(k, _)| k.label()).collect();
+            self.status = (
+                format!(
+                    "Opened {name}; problems with: {} (see the inspector)",
+                    kinds.join(", ")
+                ),
+                true,
+            );
+        }
     }
 
     fn set_document(&mut self, doc: Document) {
@@ -229,9 +282,6 @@ impl ViewerApp {
         self.timeline = Timeline::default();
         self.autosave = Autosave::new(self.doc.project.settings.autosave_interval_s);
         self.load_playback();
-        if let Some((kind, msg)) = self.doc.problems.first().cloned() {
-            self.status = (format!("{}: {msg}", kind.label()), true);
-        }
     }
 
     fn load_playback(&mut self) {
@@ -263,7 +313,10 @@ impl ViewerApp {
     /// Records an edit whose previous state was `before` (nothing if nothing changed).
     pub fn commit(&mut self, label: impl Into<String>, before: Project) {
         let label = label.into();
-        if self.history.record_if_changed(label.clone(), before, &self.doc.project) {
+        if self
+            .history
+            .record_if_changed(label.clone(), before, &self.doc.project)
+        {
             self.after_change();
             self.info(label);
         }
@@ -276,7 +329,11 @@ impl ViewerApp {
     }
 
     fn after_change(&mut self) {
-        let fps_changed = self.doc.track.as_ref().is_some_and(|t| (t.fps - self.doc.project.settings.fps).abs() > 1e-9);
+        let fps_changed = self
+            .doc
+            .track
+            .as_ref()
+            .is_some_and(|t| (t.fps - self.doc.project.settings.fps).abs() > 1e-9);
         let reloaded = self.doc.sync_inputs();
         if reloaded {
             self.load_playback();
@@ -331,7 +388,11 @@ impl ViewerApp {
         self.autosave.interval = self.doc.project.settings.autosave_interval_s;
         if self.autosave.due(now, &self.doc.project, &self.doc.saved) {
             let rec = self.recovery_file();
-            match self.doc.project.save_recovery(&rec, self.doc.path.as_deref()) {
+            match self
+                .doc
+                .project
+                .save_recovery(&rec, self.doc.path.as_deref())
+            {
                 Ok(()) => self.autosave.wrote(now, &self.doc.project),
                 Err(e) => {
                     // Try again in one interval rather than every frame.
@@ -340,7 +401,9 @@ impl ViewerApp {
                 }
             }
         } else if self.doc.is_dirty() {
-            ctx.request_repaint_after(std::time::Duration::from_secs_f64(self.autosave.wait(now).max(0.05)));
+            ctx.request_repaint_after(std::time::Duration::from_secs_f64(
+                self.autosave.wait(now).max(0.05),
+            ));
         }
     }
 
@@ -355,7 +418,11 @@ impl ViewerApp {
     pub fn fps_report(&self) -> Option<String> {
         let e = self.exit.as_ref()?;
         let start = e.start?;
-        let secs = self.clock.now() - start;
+        let end = e
+            .finishing
+            .as_ref()
+            .map_or_else(|| self.clock.now(), |(t, _)| *t);
+        let secs = end - start;
         Some(format!(
             "viewer: {} frames in {secs:.1} s = {:.1} fps",
             e.frames,
@@ -384,7 +451,8 @@ impl ViewerApp {
             (
                 i.consume_key(Modifiers::NONE, Key::Space),
                 i.consume_key(Modifiers::NONE, Key::I),
-                i.consume_key(Modifiers::NONE, Key::Delete) || i.consume_key(Modifiers::NONE, Key::Backspace),
+                i.consume_key(Modifiers::NONE, Key::Delete)
+                    || i.consume_key(Modifiers::NONE, Key::Backspace),
                 i.consume_key(Modifiers::NONE, Key::Home),
                 i.consume_key(Modifiers::NONE, Key::End),
                 i.consume_key(Modifiers::NONE, Key::ArrowLeft),
@@ -420,8 +488,16 @@ impl ViewerApp {
     /// `I`: a key on the active curve at the playhead.
     pub fn insert_key(&mut self) {
         let t = self.playback.position();
-        let snap = self.doc.project.settings.snap_to_frames.then_some(self.doc.project.settings.fps);
-        if let Some((label, before)) = self.timeline.insert_at(&mut self.doc.project.scene, t, snap) {
+        let snap = self
+            .doc
+            .project
+            .settings
+            .snap_to_frames
+            .then_some(self.doc.project.settings.fps);
+        if let Some((label, before)) = self
+            .timeline
+            .insert_at(&mut self.doc.project.scene, t, snap)
+        {
             self.commit_scene(label, before);
         }
     }
@@ -435,21 +511,16 @@ impl ViewerApp {
     /// Draws one frame.
     pub fn ui(&mut self, ui: &mut Ui) {
         let ctx = ui.ctx().clone();
-        if let Some(e) = &mut self.exit {
-            let now = self.clock.now();
-            let start = *e.start.get_or_insert(now);
-            e.frames += 1;
-            if now - start >= e.after {
-                if let Some(line) = self.fps_report() {
-                    println!("{line}");
-                }
-                self.close_confirmed = true;
-                ctx.send_viewport_cmd(egui::ViewportCommand::Close);
-            }
-        }
+        self.exit_timer(&ctx);
         self.measure_fps();
         // Dropped files.
-        let dropped: Vec<PathBuf> = ctx.input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).collect());
+        let dropped: Vec<PathBuf> = ctx.input(|i| {
+            i.raw
+                .dropped_files
+                .iter()
+                .map(|f| f.path().to_path_buf())
+                .collect()
+        });
         for p in dropped {
             self.open(&p);
         }
@@ -474,14 +545,22 @@ impl ViewerApp {
             let t = self.playback.position();
             self.weights = self.doc.weights_at(t);
             let frame = self.doc.track.as_ref().map_or(0, |tr| tr.frame_at(t));
-            let face = self.doc.face.as_ref().map(|f| (f, self.doc.face_generation));
+            let face = self
+                .doc
+                .face
+                .as_ref()
+                .map(|f| (f, self.doc.face_generation));
             self.face_view.show(
                 ui,
                 FaceInput {
                     face,
                     gpu: self.gpu,
                     weights: &self.weights,
-                    caption: format!("{}  frame {frame}  γ {:.2}", format_time(t), self.doc.project.scene.gamma.eval(t)),
+                    caption: format!(
+                        "{}  frame {frame}  γ {:.2}",
+                        format_time(t),
+                        self.doc.project.scene.gamma.eval(t)
+                    ),
                 },
             );
         });
@@ -490,7 +569,11 @@ impl ViewerApp {
             self.help_window(&ctx);
         }
         self.tick_autosave(&ctx);
-        let title = format!("kuchipaku — {}{}", self.doc.name(), if self.doc.is_dirty() { " •" } else { "" });
+        let title = format!(
+            "kuchipaku — {}{}",
+            self.doc.name(),
+            if self.doc.is_dirty() { " •" } else { "" }
+        );
         if title != self.title {
             ctx.send_viewport_cmd(egui::ViewportCommand::Title(title.clone()));
             self.title = title;
@@ -498,6 +581,65 @@ impl ViewerApp {
         if self.playback.is_playing() {
             ctx.request_repaint();
         }
+    }
+
+    /// `--exit-after`: count frames, and at the end print the fps, optionally save a screenshot
+    /// (`KUCHIPAKU_VIEWER_SCREENSHOT=file.png`, for the smoke test), and close.
+    fn exit_timer(&mut self, ctx: &egui::Context) {
+        let Some(e) = &mut self.exit else { return };
+        let now = self.clock.now();
+        let start = *e.start.get_or_insert(now);
+        if e.finishing.is_none() {
+            e.frames += 1;
+        }
+        if now - start < e.after {
+            return;
+        }
+        if e.finishing.is_none() {
+            let line = self.fps_report().unwrap_or_default();
+            println!("{line}");
+            let drawn = self
+                .face_view
+                .status
+                .lock()
+                .map(|s| (s.frames, s.error.clone()))
+                .unwrap_or((0, None));
+            println!(
+                "viewer: face rendered {} frames{}",
+                drawn.0,
+                drawn
+                    .1
+                    .map(|e| format!(", last error: {e}"))
+                    .unwrap_or_default()
+            );
+            let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
+            if let Some(path) = std::env::var_os("KUCHIPAKU_VIEWER_SCREENSHOT").map(PathBuf::from) {
+                done.store(false, std::sync::atomic::Ordering::SeqCst);
+                let flag = std::sync::Arc::clone(&done);
+                ctx.request_screenshot(move |img| {
+                    let [w, h] = img.size;
+                    let rgba: Vec<u8> = img.pixels.iter().flat_map(|c| c.to_array()).collect();
+                    match image::RgbaImage::from_raw(w as u32, h as u32, rgba)
+                        .map(|i| i.save(&path))
+                    {
+                        Some(Ok(())) => println!("viewer: screenshot {}", path.display()),
+                        Some(Err(e)) => eprintln!("viewer: screenshot {}: {e}", path.display()),
+                        None => eprintln!("viewer: screenshot has a bad size"),
+                    }
+                    flag.store(true, std::sync::atomic::Ordering::SeqCst);
+                });
+            }
+            let Some(e) = &mut self.exit else { return };
+            e.finishing = Some((now, done));
+        }
+        let Some(e) = &mut self.exit else { return };
+        if let Some((since, done)) = &e.finishing
+            && (done.load(std::sync::atomic::Ordering::SeqCst) || now - since > 3.0)
+        {
+            self.close_confirmed = true;
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
+        ctx.request_repaint();
     }
 
     fn measure_fps(&mut self) {
@@ -511,7 +653,10 @@ impl ViewerApp {
     }
 
     fn handle_close(&mut self, ctx: &egui::Context) {
-        if ctx.input(|i| i.viewport().close_requested()) && self.doc.is_dirty() && !self.close_confirmed {
+        if ctx.input(|i| i.viewport().close_requested())
+            && self.doc.is_dirty()
+            && !self.close_confirmed
+        {
             ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
             self.dialog = Dialog::Close;
         }
@@ -520,7 +665,10 @@ impl ViewerApp {
     fn menu_bar(&mut self, ui: &mut Ui) {
         egui::MenuBar::new().ui(ui, |ui| {
             ui.menu_button("File", |ui| {
-                if ui.add(egui::Button::new("Open…").shortcut_text("Ctrl+O")).clicked() {
+                if ui
+                    .add(egui::Button::new("Open…").shortcut_text("Ctrl+O"))
+                    .clicked()
+                {
                     self.dialog = Dialog::Open(String::new());
                 }
                 if ui.button("Open the bundled sample").clicked() {
@@ -540,7 +688,10 @@ impl ViewerApp {
                     }
                 });
                 ui.separator();
-                if ui.add(egui::Button::new("Save").shortcut_text("Ctrl+S")).clicked() {
+                if ui
+                    .add(egui::Button::new("Save").shortcut_text("Ctrl+S"))
+                    .clicked()
+                {
                     self.save();
                 }
                 if ui.button("Save as…").clicked() {
@@ -567,19 +718,48 @@ impl ViewerApp {
                 }
             });
             ui.menu_button("Edit", |ui| {
-                let undo = self.history.undo_label().map(|l| format!("Undo {l}")).unwrap_or_else(|| "Undo".into());
-                if ui.add_enabled(self.history.can_undo(), egui::Button::new(undo).shortcut_text("Ctrl+Z")).clicked() {
+                let undo = self
+                    .history
+                    .undo_label()
+                    .map(|l| format!("Undo {l}"))
+                    .unwrap_or_else(|| "Undo".into());
+                if ui
+                    .add_enabled(
+                        self.history.can_undo(),
+                        egui::Button::new(undo).shortcut_text("Ctrl+Z"),
+                    )
+                    .clicked()
+                {
                     self.undo();
                 }
-                let redo = self.history.redo_label().map(|l| format!("Redo {l}")).unwrap_or_else(|| "Redo".into());
-                if ui.add_enabled(self.history.can_redo(), egui::Button::new(redo).shortcut_text("Ctrl+Y")).clicked() {
+                let redo = self
+                    .history
+                    .redo_label()
+                    .map(|l| format!("Redo {l}"))
+                    .unwrap_or_else(|| "Redo".into());
+                if ui
+                    .add_enabled(
+                        self.history.can_redo(),
+                        egui::Button::new(redo).shortcut_text("Ctrl+Y"),
+                    )
+                    .clicked()
+                {
                     self.redo();
                 }
                 ui.separator();
-                if ui.add(egui::Button::new("Insert key").shortcut_text("I")).clicked() {
+                if ui
+                    .add(egui::Button::new("Insert key").shortcut_text("I"))
+                    .clicked()
+                {
                     self.insert_key();
                 }
-                if ui.add_enabled(!self.timeline.selection.is_empty(), egui::Button::new("Delete keys").shortcut_text("Del")).clicked() {
+                if ui
+                    .add_enabled(
+                        !self.timeline.selection.is_empty(),
+                        egui::Button::new("Delete keys").shortcut_text("Del"),
+                    )
+                    .clicked()
+                {
                     self.delete_keys();
                 }
             });
@@ -592,7 +772,10 @@ impl ViewerApp {
                 }
             });
             ui.menu_button("Help", |ui| {
-                if ui.add(egui::Button::new("Keyboard shortcuts").shortcut_text("F1")).clicked() {
+                if ui
+                    .add(egui::Button::new("Keyboard shortcuts").shortcut_text("F1"))
+                    .clicked()
+                {
                     self.show_help = true;
                 }
             });
@@ -601,7 +784,11 @@ impl ViewerApp {
 
     fn transport(&mut self, ui: &mut Ui) {
         ui.horizontal(|ui| {
-            if ui.button("|<").on_hover_text("Playhead to start (Home)").clicked() {
+            if ui
+                .button("|<")
+                .on_hover_text("Playhead to start (Home)")
+                .clicked()
+            {
                 self.playback.seek(0.0);
             }
             let playing = self.playback.is_playing();
@@ -612,14 +799,22 @@ impl ViewerApp {
             {
                 self.playback.toggle();
             }
-            if ui.button(">|").on_hover_text("Playhead to end (End)").clicked() {
+            if ui
+                .button(">|")
+                .on_hover_text("Playhead to end (End)")
+                .clicked()
+            {
                 self.playback.seek(self.playback.duration());
             }
             ui.separator();
             let before = self.doc.project.clone();
             let s = &mut self.doc.project.settings;
             let mut looping = s.loop_range.is_some();
-            if ui.checkbox(&mut looping, "Loop").on_hover_text("Loop the visible time range").changed() {
+            if ui
+                .checkbox(&mut looping, "Loop")
+                .on_hover_text("Loop the visible time range")
+                .changed()
+            {
                 s.loop_range = looping.then(|| {
                     let (a, b) = self.timeline.view;
                     let d = self.playback.duration();
@@ -627,9 +822,17 @@ impl ViewerApp {
                 });
             }
             ui.label("Speed");
-            ui.add(egui::DragValue::new(&mut s.speed).range(0.25..=2.0).speed(0.01).suffix("×"))
-                .on_hover_text("Playback speed");
-            ui.checkbox(&mut s.snap_to_frames, "Snap").on_hover_text("Snap keys to frames (hold Alt while dragging to override)");
+            ui.add(
+                egui::DragValue::new(&mut s.speed)
+                    .range(0.25..=2.0)
+                    .speed(0.01)
+                    .suffix("×"),
+            )
+            .on_hover_text("Playback speed");
+            ui.checkbox(&mut s.show_spectrogram, "Spectrogram")
+                .on_hover_text("Show the spectrogram with the formant track (F1-F3) under the waveform");
+            ui.checkbox(&mut s.snap_to_frames, "Snap")
+                .on_hover_text("Snap keys to frames (hold Alt while dragging to override)");
             let changed = before.settings != self.doc.project.settings;
             if changed {
                 self.commit("Change playback settings", before);
@@ -637,13 +840,34 @@ impl ViewerApp {
             ui.separator();
             let t = self.playback.position();
             let frame = self.doc.track.as_ref().map_or(0, |tr| tr.frame_at(t));
-            ui.label(RichText::new(format!("{} / {}", format_time(t), format_time(self.playback.duration()))).monospace());
-            ui.label(RichText::new(format!("frame {frame} @ {} fps", self.doc.project.settings.fps)).monospace());
+            ui.label(
+                RichText::new(format!(
+                    "{} / {}",
+                    format_time(t),
+                    format_time(self.playback.duration())
+                ))
+                .monospace(),
+            );
+            ui.label(
+                RichText::new(format!(
+                    "frame {frame} @ {} fps",
+                    self.doc.project.settings.fps
+                ))
+                .monospace(),
+            );
             ui.separator();
-            if ui.button("Fit").on_hover_text("Show the whole line in the timeline").clicked() {
+            if ui
+                .button("Fit")
+                .on_hover_text("Show the whole line in the timeline")
+                .clicked()
+            {
                 self.timeline.fit(self.doc.duration());
             }
-            if ui.button("?").on_hover_text("Keyboard shortcuts (F1)").clicked() {
+            if ui
+                .button("?")
+                .on_hover_text("Keyboard shortcuts (F1)")
+                .clicked()
+            {
                 self.show_help = !self.show_help;
             }
         });
@@ -652,7 +876,11 @@ impl ViewerApp {
     fn status_bar(&mut self, ui: &mut Ui) {
         ui.horizontal(|ui| {
             let (msg, err) = &self.status;
-            let color = if *err { Color32::from_rgb(255, 130, 110) } else { ui.visuals().text_color() };
+            let color = if *err {
+                Color32::from_rgb(255, 130, 110)
+            } else {
+                ui.visuals().text_color()
+            };
             ui.label(RichText::new(msg).color(color));
             ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
                 ui.label(format!("{:.0} fps", self.fps.2));
@@ -664,6 +892,7 @@ impl ViewerApp {
                 if let Some(o) = self.doc.track_origin {
                     ui.separator();
                     ui.label(match o {
+                        crate::source::TrackOrigin::Pipeline => "α from analysis",
                         crate::source::TrackOrigin::Alignment => "α from alignment",
                         crate::source::TrackOrigin::Loudness => "α from loudness",
                     });
@@ -688,6 +917,12 @@ impl ViewerApp {
                 scene: &mut self.doc.project.scene,
                 track: self.doc.track.as_ref(),
                 waveform: self.doc.waveform.as_ref(),
+                spectrogram: self
+                    .doc
+                    .spectrogram
+                    .as_ref()
+                    .filter(|_| self.doc.project.settings.show_spectrogram)
+                    .map(|s| (s, self.doc.audio_generation)),
                 phones: &self.doc.phones,
                 playhead,
                 duration,
@@ -706,108 +941,181 @@ impl ViewerApp {
 
     fn inspector(&mut self, ui: &mut Ui) {
         ui.heading("Inspector");
-        egui::CollapsingHeader::new("Project").default_open(true).show(ui, |ui| {
-            let full = self.doc.path.as_ref().map_or("(untitled)".to_string(), |p| p.display().to_string());
-            ui.label(RichText::new(self.doc.name()).strong()).on_hover_text(full);
-            egui::Grid::new("inputs").num_columns(3).show(ui, |ui| {
-                for kind in InputKind::ALL {
-                    ui.label(kind.label());
-                    let problem = self.doc.problems.iter().find(|(k, _)| *k == kind).map(|(_, m)| m.clone());
-                    let name = self
-                        .doc
-                        .project
-                        .input(kind)
-                        .and_then(|p| p.file_name())
-                        .map_or("—".to_string(), |n| n.to_string_lossy().into_owned());
-                    match &problem {
-                        Some(m) => ui.label(RichText::new(format!("missing: {name}")).color(Color32::from_rgb(255, 130, 110))).on_hover_text(m.clone()),
-                        None => ui.label(name),
-                    };
-                    if ui.small_button("Relink…").on_hover_text("Point this input at another file").clicked() {
-                        let cur = self.doc.project.input(kind).map(|p| p.display().to_string()).unwrap_or_default();
-                        self.dialog = Dialog::Relink(kind, cur);
+        egui::CollapsingHeader::new("Project")
+            .default_open(true)
+            .show(ui, |ui| {
+                let full = self
+                    .doc
+                    .path
+                    .as_ref()
+                    .map_or("(untitled)".to_string(), |p| p.display().to_string());
+                ui.label(RichText::new(self.doc.name()).strong())
+                    .on_hover_text(full);
+                egui::Grid::new("inputs").num_columns(3).show(ui, |ui| {
+                    for kind in InputKind::ALL {
+                        ui.label(kind.label());
+                        let problem = self
+                            .doc
+                            .problems
+                            .iter()
+                            .find(|(k, _)| *k == kind)
+                            .map(|(_, m)| m.clone());
+                        let name = self
+                            .doc
+                            .project
+                            .input(kind)
+                            .and_then(|p| p.file_name())
+                            .map_or("—".to_string(), |n| n.to_string_lossy().into_owned());
+                        match &problem {
+                            Some(m) => ui
+                                .label(
+                                    RichText::new(format!("missing: {name}"))
+                                        .color(Color32::from_rgb(255, 130, 110)),
+                                )
+                                .on_hover_text(m.clone()),
+                            None => ui.label(name),
+                        };
+                        if ui
+                            .small_button("Relink…")
+                            .on_hover_text("Point this input at another file")
+                            .clicked()
+                        {
+                            let cur = self
+                                .doc
+                                .project
+                                .input(kind)
+                                .map(|p| p.display().to_string())
+                                .unwrap_or_default();
+                            self.dialog = Dialog::Relink(kind, cur);
+                        }
+                        ui.end_row();
                     }
-                    ui.end_row();
-                }
+                });
             });
-        });
-        egui::CollapsingHeader::new("Keys").default_open(true).show(ui, |ui| self.key_editor(ui));
-        egui::CollapsingHeader::new("Curves").default_open(true).show(ui, |ui| {
-            ui.horizontal(|ui| {
-                ui.label("Active:");
-                ui.label(RichText::new(self.timeline.active.label()).strong());
-            });
-            let names: Vec<String> = self.doc.project.scene.emotions.keys().cloned().collect();
-            for e in names {
+        egui::CollapsingHeader::new("Keys")
+            .default_open(true)
+            .show(ui, |ui| self.key_editor(ui));
+        egui::CollapsingHeader::new("Curves")
+            .default_open(true)
+            .show(ui, |ui| {
                 ui.horizontal(|ui| {
-                    if ui.selectable_label(self.timeline.active == CurveId::Emotion(e.clone()), format!("β {e}")).clicked() {
-                        self.timeline.active = CurveId::Emotion(e.clone());
-                    }
-                    if ui.small_button("x").on_hover_text("Remove this emotion's curve").clicked() {
-                        let before = self.doc.project.clone();
-                        self.doc.project.scene.emotions.remove(&e);
-                        if self.timeline.active == CurveId::Emotion(e.clone()) {
-                            self.timeline.active = CurveId::Gamma;
-                        }
-                        self.commit(format!("Remove β {e}"), before);
-                    }
+                    ui.label("Active:");
+                    ui.label(RichText::new(self.timeline.active.label()).strong());
                 });
-            }
-            let available: Vec<String> = self
-                .doc
-                .mapping
-                .as_ref()
-                .map(|m| m.emotions.keys().filter(|e| !self.doc.project.scene.emotions.contains_key(*e)).cloned().collect())
-                .unwrap_or_default();
-            if !available.is_empty() {
-                ui.menu_button("+ Add emotion curve", |ui| {
-                    for e in available {
-                        if ui.button(&e).clicked() {
-                            let before = self.doc.project.clone();
-                            self.doc.project.scene.emotions.insert(e.clone(), kuchipaku_morph::Curve::constant(0.0));
-                            self.timeline.active = CurveId::Emotion(e.clone());
-                            self.commit(format!("Add β {e}"), before);
-                        }
-                    }
-                });
-            }
-        });
-        egui::CollapsingHeader::new("At the playhead").default_open(true).show(ui, |ui| {
-            let t = self.playback.position();
-            if let Some(track) = &self.doc.track {
-                let n = track.frame_at(t);
-                for (i, s) in track.shapes.iter().enumerate() {
-                    let w = track.weights.get(n).and_then(|r| r.get(i)).copied().unwrap_or(0.0);
+                let names: Vec<String> = self.doc.project.scene.emotions.keys().cloned().collect();
+                for e in names {
                     ui.horizontal(|ui| {
-                        ui.label(RichText::new(format!("α {s:<5}")).monospace().color(SHAPE_COLORS[i % SHAPE_COLORS.len()]));
-                        ui.add(egui::ProgressBar::new(w).desired_width(120.0).text(format!("{w:.2}")));
+                        if ui
+                            .selectable_label(
+                                self.timeline.active == CurveId::Emotion(e.clone()),
+                                format!("β {e}"),
+                            )
+                            .clicked()
+                        {
+                            self.timeline.active = CurveId::Emotion(e.clone());
+                        }
+                        if ui
+                            .small_button("x")
+                            .on_hover_text("Remove this emotion's curve")
+                            .clicked()
+                        {
+                            let before = self.doc.project.clone();
+                            self.doc.project.scene.emotions.remove(&e);
+                            if self.timeline.active == CurveId::Emotion(e.clone()) {
+                                self.timeline.active = CurveId::Gamma;
+                            }
+                            self.commit(format!("Remove β {e}"), before);
+                        }
                     });
                 }
-            }
-            ui.label(format!("γ = {:.3}", self.doc.project.scene.gamma.eval(t)));
-            for (e, v) in self.doc.project.scene.emotions_at(t) {
-                ui.label(format!("β {e} = {v:.3}"));
-            }
-        });
-        egui::CollapsingHeader::new("Settings").default_open(false).show(ui, |ui| {
-            let before = self.doc.project.clone();
-            let s = &mut self.doc.project.settings;
-            ui.horizontal(|ui| {
-                ui.label("Frame rate");
-                egui::ComboBox::from_id_salt("fps").selected_text(format!("{}", s.fps)).show_ui(ui, |ui| {
-                    for f in [24.0, 25.0, 30.0, 50.0, 60.0, 100.0] {
-                        ui.selectable_value(&mut s.fps, f, format!("{f}"));
+                let available: Vec<String> = self
+                    .doc
+                    .mapping
+                    .as_ref()
+                    .map(|m| {
+                        m.emotions
+                            .keys()
+                            .filter(|e| !self.doc.project.scene.emotions.contains_key(*e))
+                            .cloned()
+                            .collect()
+                    })
+                    .unwrap_or_default();
+                if !available.is_empty() {
+                    ui.menu_button("+ Add emotion curve", |ui| {
+                        for e in available {
+                            if ui.button(&e).clicked() {
+                                let before = self.doc.project.clone();
+                                self.doc
+                                    .project
+                                    .scene
+                                    .emotions
+                                    .insert(e.clone(), kuchipaku_morph::Curve::constant(0.0));
+                                self.timeline.active = CurveId::Emotion(e.clone());
+                                self.commit(format!("Add β {e}"), before);
+                            }
+                        }
+                    });
+                }
+            });
+        egui::CollapsingHeader::new("At the playhead")
+            .default_open(true)
+            .show(ui, |ui| {
+                let t = self.playback.position();
+                if let Some(track) = &self.doc.track {
+                    let n = track.frame_at(t);
+                    for (i, s) in track.shapes.iter().enumerate() {
+                        let w = track
+                            .weights
+                            .get(n)
+                            .and_then(|r| r.get(i))
+                            .copied()
+                            .unwrap_or(0.0);
+                        ui.horizontal(|ui| {
+                            ui.label(
+                                RichText::new(format!("α {s:<5}"))
+                                    .monospace()
+                                    .color(SHAPE_COLORS[i % SHAPE_COLORS.len()]),
+                            );
+                            ui.add(
+                                egui::ProgressBar::new(w)
+                                    .desired_width(120.0)
+                                    .text(format!("{w:.2}")),
+                            );
+                        });
                     }
+                }
+                ui.label(format!("γ = {:.3}", self.doc.project.scene.gamma.eval(t)));
+                for (e, v) in self.doc.project.scene.emotions_at(t) {
+                    ui.label(format!("β {e} = {v:.3}"));
+                }
+            });
+        egui::CollapsingHeader::new("Settings")
+            .default_open(false)
+            .show(ui, |ui| {
+                let before = self.doc.project.clone();
+                let s = &mut self.doc.project.settings;
+                ui.horizontal(|ui| {
+                    ui.label("Frame rate");
+                    egui::ComboBox::from_id_salt("fps")
+                        .selected_text(format!("{}", s.fps))
+                        .show_ui(ui, |ui| {
+                            for f in [24.0, 25.0, 30.0, 50.0, 60.0, 100.0] {
+                                ui.selectable_value(&mut s.fps, f, format!("{f}"));
+                            }
+                        });
                 });
+                ui.horizontal(|ui| {
+                    ui.label("Autosave every");
+                    ui.add(
+                        egui::DragValue::new(&mut s.autosave_interval_s)
+                            .range(1.0..=300.0)
+                            .suffix(" s"),
+                    );
+                });
+                if before.settings != self.doc.project.settings {
+                    self.commit("Change settings", before);
+                }
             });
-            ui.horizontal(|ui| {
-                ui.label("Autosave every");
-                ui.add(egui::DragValue::new(&mut s.autosave_interval_s).range(1.0..=300.0).suffix(" s"));
-            });
-            if before.settings != self.doc.project.settings {
-                self.commit("Change settings", before);
-            }
-        });
     }
 
     fn key_editor(&mut self, ui: &mut Ui) {
@@ -818,7 +1126,9 @@ impl ViewerApp {
         }
         let before = self.doc.project.clone();
         if let [k] = sel.as_slice()
-            && let Some(key) = edit::curve(&self.doc.project.scene, &k.curve).and_then(|c| c.keys.get(k.index)).copied()
+            && let Some(key) = edit::curve(&self.doc.project.scene, &k.curve)
+                .and_then(|c| c.keys.get(k.index))
+                .copied()
         {
             ui.label(k.curve.label());
             let mut t = key.t;
@@ -827,32 +1137,61 @@ impl ViewerApp {
             let (lo, hi) = k.curve.range();
             egui::Grid::new("key").num_columns(2).show(ui, |ui| {
                 ui.label("Time");
-                ui.add(egui::DragValue::new(&mut t).range(0.0..=self.playback.duration().max(0.0)).speed(0.001).suffix(" s").max_decimals(4));
+                ui.add(
+                    egui::DragValue::new(&mut t)
+                        .range(0.0..=self.playback.duration().max(0.0))
+                        .speed(0.001)
+                        .suffix(" s")
+                        .max_decimals(4),
+                );
                 ui.end_row();
                 ui.label("Frame");
                 ui.label(format!("{:.1}", t * self.doc.project.settings.fps - 0.5));
                 ui.end_row();
                 ui.label("Value");
-                ui.add(egui::DragValue::new(&mut v).range(lo..=hi).speed(0.005).max_decimals(3));
+                ui.add(
+                    egui::DragValue::new(&mut v)
+                        .range(lo..=hi)
+                        .speed(0.005)
+                        .max_decimals(3),
+                );
                 ui.end_row();
                 ui.label("Interpolation");
                 interp_combo(ui, &mut interp);
                 ui.end_row();
             });
             if t != key.t || v != key.value || interp != key.interp {
-                let (scene, new_sel) = edit::move_keys(&self.doc.project.scene, &self.timeline.selection, t - key.t, (v - key.value) / (hi - lo), None);
+                let (scene, new_sel) = edit::move_keys(
+                    &self.doc.project.scene,
+                    &self.timeline.selection,
+                    t - key.t,
+                    (v - key.value) / (hi - lo),
+                    None,
+                );
                 self.doc.project.scene = scene;
                 self.timeline.selection = new_sel;
-                edit::set_interp(&mut self.doc.project.scene, &self.timeline.selection, interp);
+                edit::set_interp(
+                    &mut self.doc.project.scene,
+                    &self.timeline.selection,
+                    interp,
+                );
                 let held = ui.input(|i| i.pointer.any_down());
                 self.commit_merged("Edit key", before, held);
             }
         } else {
             ui.label(format!("{} keys selected", sel.len()));
             ui.horizontal(|ui| {
-                for (name, interp) in [("Step", Interp::Step), ("Linear", Interp::Linear), ("Smooth", Interp::Smooth)] {
+                for (name, interp) in [
+                    ("Step", Interp::Step),
+                    ("Linear", Interp::Linear),
+                    ("Smooth", Interp::Smooth),
+                ] {
                     if ui.button(name).clicked() {
-                        edit::set_interp(&mut self.doc.project.scene, &self.timeline.selection, interp);
+                        edit::set_interp(
+                            &mut self.doc.project.scene,
+                            &self.timeline.selection,
+                            interp,
+                        );
                     }
                 }
             });
@@ -860,7 +1199,11 @@ impl ViewerApp {
                 self.commit("Set interpolation", before);
             }
         }
-        if ui.button("Delete").on_hover_text("Delete the selected keys (Del)").clicked() {
+        if ui
+            .button("Delete")
+            .on_hover_text("Delete the selected keys (Del)")
+            .clicked()
+        {
             self.delete_keys();
         }
     }
@@ -884,7 +1227,11 @@ impl ViewerApp {
                 modal(ctx, "open", |ui| {
                     ui.heading("Open");
                     ui.label("A project (.kuchipaku.json), an audio file, an alignment, a face (.glb) or a mapping. You can also drop files on the window.");
-                    let r = ui.add(egui::TextEdit::singleline(path).desired_width(480.0).hint_text("/path/to/file"));
+                    let r = ui.add(
+                        egui::TextEdit::singleline(path)
+                            .desired_width(480.0)
+                            .hint_text("/path/to/file"),
+                    );
                     let enter = r.lost_focus() && ui.input(|i| i.key_pressed(Key::Enter));
                     if !self.recent.paths.is_empty() {
                         ui.label("Recent:");
@@ -950,7 +1297,13 @@ impl ViewerApp {
                 });
                 if let Some(p) = go {
                     keep = false;
-                    match export::run(kind, &self.doc, &p, self.render_state.as_ref(), self.face_view.camera) {
+                    match export::run(
+                        kind,
+                        &self.doc,
+                        &p,
+                        self.render_state.as_ref(),
+                        self.face_view.camera,
+                    ) {
                         Ok(msg) => self.info(msg),
                         Err(e) => {
                             self.error(e.to_string());
@@ -980,7 +1333,9 @@ impl ViewerApp {
                 if let Some(p) = go {
                     keep = false;
                     let before = self.doc.project.clone();
-                    self.doc.project.set_input(kind, (!p.is_empty()).then(|| PathBuf::from(p)));
+                    self.doc
+                        .project
+                        .set_input(kind, (!p.is_empty()).then(|| PathBuf::from(p)));
                     self.commit(format!("Relink {}", kind.label()), before);
                 }
             }
@@ -988,7 +1343,10 @@ impl ViewerApp {
                 let mut choice = None;
                 modal(ctx, "recovery", |ui| {
                     ui.heading("Recover unsaved work?");
-                    ui.label(format!("kuchipaku did not close normally. {} holds edits that were not saved.", rec.display()));
+                    ui.label(format!(
+                        "kuchipaku did not close normally. {} holds edits that were not saved.",
+                        rec.display()
+                    ));
                     ui.horizontal(|ui| {
                         if ui.button("Restore").clicked() {
                             choice = Some(true);
@@ -1075,15 +1433,21 @@ impl ViewerApp {
 
     fn help_window(&mut self, ctx: &egui::Context) {
         let mut open = true;
-        egui::Window::new("Keyboard shortcuts and gestures").open(&mut open).default_width(520.0).show(ctx, |ui| {
-            egui::Grid::new("help").num_columns(2).striped(true).show(ui, |ui| {
-                for (k, what) in SHORTCUTS {
-                    ui.label(RichText::new(*k).monospace().strong());
-                    ui.label(*what);
-                    ui.end_row();
-                }
+        egui::Window::new("Keyboard shortcuts and gestures")
+            .open(&mut open)
+            .default_width(520.0)
+            .show(ctx, |ui| {
+                egui::Grid::new("help")
+                    .num_columns(2)
+                    .striped(true)
+                    .show(ui, |ui| {
+                        for (k, what) in SHORTCUTS {
+                            ui.label(RichText::new(*k).monospace().strong());
+                            ui.label(*what);
+                            ui.end_row();
+                        }
+                    });
             });
-        });
         self.show_help = open;
     }
 }

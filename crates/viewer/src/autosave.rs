@@ -13,7 +13,11 @@ pub struct Autosave {
 impl Autosave {
     pub fn new(interval: f64) -> Self {
         Self {
-            interval: if interval.is_finite() && interval > 0.0 { interval } else { 5.0 },
+            interval: if interval.is_finite() && interval > 0.0 {
+                interval
+            } else {
+                5.0
+            },
             last_write: None,
             written: None,
         }
@@ -55,7 +59,11 @@ mod tests {
 
     fn edited(v: f32) -> Project {
         let mut p = Project::default();
-        p.scene.gamma.insert(Key { t: 0.5, value: v, interp: Interp::Linear });
+        p.scene.gamma.insert(Key {
+            t: 0.5,
+            value: v,
+            interp: Interp::Linear,
+        });
         p
     }
 

@@ -3,6 +3,7 @@
 
 use crate::project::{InputKind, Project};
 use crate::source::{self, AudioData, Mapping, Phone, TrackOrigin};
+use crate::spectrogram::Spectrogram;
 use crate::waveform::Waveform;
 use kuchipaku_analysis::Track;
 use kuchipaku_morph::Face;
@@ -45,9 +46,13 @@ pub fn project_for_audio(audio: &Path, assets: Option<&Path>) -> Project {
         .iter()
         .map(|ext| dir.join(format!("{stem}{ext}")))
         .find(|p| p.is_file());
-    let calibration = [dir.join(format!("{stem}.calibration.json")), dir.join("calibration.json"), dir.join("calib")]
-        .into_iter()
-        .find(|p| p.exists());
+    let calibration = [
+        dir.join(format!("{stem}.calibration.json")),
+        dir.join("calibration.json"),
+        dir.join("calib"),
+    ]
+    .into_iter()
+    .find(|p| p.exists());
     Project {
         audio: Some(audio.to_path_buf()),
         alignment,
@@ -67,6 +72,9 @@ pub struct Document {
     pub saved: Project,
     pub audio: Option<AudioData>,
     pub waveform: Option<Waveform>,
+    pub spectrogram: Option<Spectrogram>,
+    /// Bumped whenever the audio is reloaded (the spectrogram texture follows it).
+    pub audio_generation: u64,
     pub phones: Vec<Phone>,
     pub track: Option<Track>,
     pub track_origin: Option<TrackOrigin>,
@@ -88,6 +96,8 @@ impl Document {
             path,
             audio: None,
             waveform: None,
+            spectrogram: None,
+            audio_generation: 0,
             phones: Vec::new(),
             track: None,
             track_origin: None,
@@ -122,20 +132,26 @@ impl Document {
         self.problems.clear();
         self.loaded = self.input_paths();
         let p = self.project.clone();
-        let missing = |kind: InputKind, path: &Path| (kind, format!("{}: file not found", path.display()));
+        let missing =
+            |kind: InputKind, path: &Path| (kind, format!("{}: file not found", path.display()));
 
         self.audio = None;
         self.waveform = None;
+        self.spectrogram = None;
+        self.audio_generation += 1;
         match p.audio.as_deref() {
             Some(a) if !a.is_file() => self.problems.push(missing(InputKind::Audio, a)),
             Some(a) => match source::load_audio(a) {
                 Ok(audio) => {
                     self.waveform = Some(Waveform::new(&audio.samples, audio.rate));
+                    self.spectrogram = Spectrogram::new(&audio.samples, audio.rate);
                     self.audio = Some(audio);
                 }
                 Err(e) => self.problems.push((InputKind::Audio, e.to_string())),
             },
-            None => self.problems.push((InputKind::Audio, "no audio file set".into())),
+            None => self
+                .problems
+                .push((InputKind::Audio, "no audio file set".into())),
         }
 
         self.phones.clear();
@@ -177,24 +193,24 @@ impl Document {
                     Ok(face) if face.targets.is_empty() => {
                         self.problems.push((
                             InputKind::Face,
-                            format!("{}: the face has no morph targets, so its mouth cannot move", f.display()),
+                            format!(
+                                "{}: the face has no morph targets, so its mouth cannot move",
+                                f.display()
+                            ),
                         ));
                         self.face = Some(Arc::new(face));
                     }
                     Ok(face) => {
                         if let Some(m) = &self.mapping {
-                            let unknown: Vec<&str> = m
-                                .shapes
-                                .values()
-                                .chain(m.emotions.values())
-                                .flatten()
-                                .map(|(t, _)| t.as_str())
-                                .filter(|t| face.target_index(t).is_none())
-                                .collect();
+                            let unknown = m.missing_targets(face.target_names());
                             if !unknown.is_empty() {
                                 self.problems.push((
                                     InputKind::Mapping,
-                                    format!("{} mapped target(s) are not in the face, e.g. {}", unknown.len(), unknown[0]),
+                                    format!(
+                                        "{} mapped target(s) are not in the face, e.g. {}",
+                                        unknown.len(),
+                                        unknown[0]
+                                    ),
                                 ));
                             }
                         }
@@ -207,15 +223,29 @@ impl Document {
         self.reanalyze();
     }
 
-    /// Recomputes the track (after the audio, alignment or fps changed).
+    /// Recomputes the track (after the audio, alignment, calibration or fps changed) with the
+    /// analysis pipeline; if that fails on these inputs, a simpler track from the alignment or
+    /// loudness, and a problem saying why.
     pub fn reanalyze(&mut self) {
         self.track = None;
         self.track_origin = None;
-        if let Some(audio) = &self.audio {
-            let phones = (!self.phones.is_empty()).then_some(self.phones.as_slice());
-            let (t, o) = source::analyze(audio, phones, self.project.settings.fps);
-            self.track = Some(t);
-            self.track_origin = Some(o);
+        let (Some(audio), Some(path)) = (&self.audio, self.project.audio.clone()) else {
+            return;
+        };
+        let alignment = self.project.alignment.as_deref().filter(|a| a.is_file() && !self.phones.is_empty());
+        let calibration = self.project.calibration.as_deref().filter(|c| c.is_file());
+        match source::analyze_pipeline(&path, alignment, calibration, self.project.settings.fps) {
+            Ok(t) => {
+                self.track = Some(t);
+                self.track_origin = Some(TrackOrigin::Pipeline);
+            }
+            Err(e) => {
+                self.problems.push((InputKind::Audio, format!("analysis: {e}; using a simpler track")));
+                let phones = (!self.phones.is_empty()).then_some(self.phones.as_slice());
+                let (t, o) = source::analyze(audio, phones, self.project.settings.fps);
+                self.track = Some(t);
+                self.track_origin = Some(o);
+            }
         }
     }
 
@@ -239,6 +269,7 @@ impl Document {
         source::compose(
             self.track.as_ref(),
             self.mapping.as_ref().unwrap_or(&empty),
+            self.face.as_deref().map(Face::target_names),
             &self.project.scene,
             t,
         )
@@ -247,7 +278,10 @@ impl Document {
     /// A short name for the title bar.
     pub fn name(&self) -> String {
         match &self.path {
-            Some(p) => p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
+            Some(p) => p
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default(),
             None => {
                 let audio = self
                     .project

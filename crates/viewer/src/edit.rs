@@ -184,7 +184,10 @@ mod tests {
         let (moved, sel) = move_keys(&s, &one(g.clone(), 1), -1.5, 0.25, Some(10.0));
         assert_eq!(moved.gamma.keys.len(), 2);
         let k = moved.gamma.keys[0];
-        assert!((k.t - 0.55).abs() < 1e-9 && (k.value - 1.0).abs() < 1e-6, "{k:?}");
+        assert!(
+            (k.t - 0.55).abs() < 1e-9 && (k.value - 1.0).abs() < 1e-6,
+            "{k:?}"
+        );
         assert_eq!(sel, one(g.clone(), 0));
         // The original is untouched: the drag is recomputed from it every frame.
         assert_eq!(s.gamma.keys[1].t, 2.0);
@@ -204,9 +207,18 @@ mod tests {
         insert_key(&mut s, &joy, 0.5, 0.2, Interp::Linear);
         insert_key(&mut s, &joy, 1.0, 0.4, Interp::Linear);
         let sel: Selection = [
-            KeyRef { curve: CurveId::Gamma, index: 0 },
-            KeyRef { curve: joy.clone(), index: 0 },
-            KeyRef { curve: joy.clone(), index: 1 },
+            KeyRef {
+                curve: CurveId::Gamma,
+                index: 0,
+            },
+            KeyRef {
+                curve: joy.clone(),
+                index: 0,
+            },
+            KeyRef {
+                curve: joy.clone(),
+                index: 1,
+            },
         ]
         .into_iter()
         .collect();

@@ -37,10 +37,16 @@ impl ExportKind {
 
     pub fn help(self) -> &'static str {
         match self {
-            ExportKind::TrackJson => "The analysed mouth-shape weights α per frame (kuchipaku track JSON).",
+            ExportKind::TrackJson => {
+                "The analysed mouth-shape weights α per frame (kuchipaku track JSON)."
+            }
             ExportKind::TrackCsv => "frame,time,a,i,u,e,o,m_b_p — α per frame.",
-            ExportKind::WeightsCsv => "frame,time,<target…> — the face's morph-target weights per frame after γ, β and ΔM: what the game plays.",
-            ExportKind::PngFrames => "One PNG per frame of the face view (a folder; created if needed).",
+            ExportKind::WeightsCsv => {
+                "frame,time,<target…> — the face's morph-target weights per frame after γ, β and ΔM: what the game plays."
+            }
+            ExportKind::PngFrames => {
+                "One PNG per frame of the face view (a folder; created if needed)."
+            }
             ExportKind::Gltf => "The face with a glTF weights animation.",
         }
     }
@@ -88,14 +94,19 @@ pub fn run(
     render_state: Option<&egui_wgpu::RenderState>,
     camera: Camera,
 ) -> Result<String> {
-    let track = doc.track.as_ref().ok_or_else(|| err(path, "no track (the audio did not load)"))?;
+    let track = doc
+        .track
+        .as_ref()
+        .ok_or_else(|| err(path, "no track (the audio did not load)"))?;
     match kind {
         ExportKind::TrackJson => {
             crate::project::write_atomic(path, track.to_json().as_bytes())?;
         }
         ExportKind::TrackCsv => {
             let mut out = Vec::new();
-            track.write_csv(&mut out).map_err(|e| err(path, e.to_string()))?;
+            track
+                .write_csv(&mut out)
+                .map_err(|e| err(path, e.to_string()))?;
             crate::project::write_atomic(path, &out)?;
         }
         ExportKind::WeightsCsv => {
@@ -129,19 +140,35 @@ pub fn run(
         }
         ExportKind::PngFrames => {
             let rs = render_state.ok_or_else(|| err(path, "no GPU"))?;
-            let face = doc.face.as_ref().ok_or_else(|| err(path, "no face loaded"))?;
+            let face = doc
+                .face
+                .as_ref()
+                .ok_or_else(|| err(path, "no face loaded"))?;
             std::fs::create_dir_all(path).map_err(|e| ViewerError::io(path, e))?;
             let names = face.target_names().to_vec();
             let frames = (0..track.len()).map(|f| {
                 let w = doc.weights_at(track.time(f));
-                names.iter().map(|n| w.get(n).copied().unwrap_or(0.0)).collect::<Vec<f32>>()
+                names
+                    .iter()
+                    .map(|n| w.get(n).copied().unwrap_or(0.0))
+                    .collect::<Vec<f32>>()
             });
             let size = [512u32, 512];
-            let n = face_render::render_frames(rs, face, doc.face_generation, frames, camera, size, |i, rgba| {
-                let file = path.join(format!("frame_{i:05}.png"));
-                let img = image::RgbaImage::from_raw(size[0], size[1], rgba).ok_or("bad image size")?;
-                img.save(&file).map_err(|e| format!("{}: {e}", file.display()))
-            })
+            let n = face_render::render_frames(
+                rs,
+                face,
+                doc.face_generation,
+                frames,
+                camera,
+                size,
+                |i, rgba| {
+                    let file = path.join(format!("frame_{i:05}.png"));
+                    let img = image::RgbaImage::from_raw(size[0], size[1], rgba)
+                        .ok_or("bad image size")?;
+                    img.save(&file)
+                        .map_err(|e| format!("{}: {e}", file.display()))
+                },
+            )
             .map_err(|e| err(path, e))?;
             return Ok(format!("Exported {n} frames to {}", path.display()));
         }

@@ -52,7 +52,11 @@ impl Camera {
         // bounding sphere: the interesting part is the mouth.
         let dist = radius / (fov * 0.5).sin() * 0.8 * self.zoom.clamp(0.1, 10.0);
         let pitch = self.pitch.clamp(-1.4, 1.4);
-        let dir = Vec3::new(pitch.cos() * self.yaw.sin(), pitch.sin(), pitch.cos() * self.yaw.cos());
+        let dir = Vec3::new(
+            pitch.cos() * self.yaw.sin(),
+            pitch.sin(),
+            pitch.cos() * self.yaw.cos(),
+        );
         let eye = center + dir * dist;
         let view = Mat4::look_at_rh(eye, center, Vec3::Y);
         let proj = Mat4::perspective_rh(fov, aspect.max(0.01), dist * 0.05, dist + radius * 4.0);
@@ -108,11 +112,7 @@ pub struct FaceGpu {
 /// Installs the face renderer into an egui-wgpu render state (eframe's, or a test harness's).
 pub fn install(render_state: &egui_wgpu::RenderState) {
     let gpu = FaceGpu::new(&render_state.device, render_state.target_format);
-    render_state
-        .renderer
-        .write()
-        .callback_resources
-        .insert(gpu);
+    render_state.renderer.write().callback_resources.insert(gpu);
 }
 
 impl FaceGpu {
@@ -282,7 +282,9 @@ impl FaceGpu {
         let (Some(mesh), Some(target)) = (self.mesh.as_mut(), self.target.as_ref()) else {
             return Err("no mesh".into());
         };
-        mesh.blender.encode(encoder, weights).map_err(|e| e.to_string())?;
+        mesh.blender
+            .encode(encoder, weights)
+            .map_err(|e| e.to_string())?;
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("face offscreen"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -309,7 +311,10 @@ impl FaceGpu {
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &self.globals_bg, &[]);
         pass.set_vertex_buffer(0, mesh.blender.vertex_buffer().slice(..));
-        pass.set_index_buffer(mesh.blender.index_buffer().slice(..), wgpu::IndexFormat::Uint32);
+        pass.set_index_buffer(
+            mesh.blender.index_buffer().slice(..),
+            wgpu::IndexFormat::Uint32,
+        );
         for (bg, range, base) in &mesh.draws {
             pass.set_bind_group(1, bg, &[]);
             pass.draw_indexed(range.clone(), *base, 0..1);
@@ -324,7 +329,11 @@ impl FaceGpu {
         face: &Face,
         generation: u64,
     ) -> Result<(), String> {
-        if self.mesh.as_ref().is_some_and(|m| m.generation == generation) {
+        if self
+            .mesh
+            .as_ref()
+            .is_some_and(|m| m.generation == generation)
+        {
             return Ok(());
         }
         self.mesh = None;
@@ -367,19 +376,19 @@ impl FaceGpu {
         }
         let tex = |format, usage: wgpu::TextureUsages| {
             device.create_texture(&wgpu::TextureDescriptor {
-                    label: Some("face offscreen"),
-                    size: wgpu::Extent3d {
-                        width: size[0],
-                        height: size[1],
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format,
-                    usage,
-                    view_formats: &[],
-                })
+                label: Some("face offscreen"),
+                size: wgpu::Extent3d {
+                    width: size[0],
+                    height: size[1],
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
         };
         let texture = tex(
             COLOR,
@@ -388,7 +397,8 @@ impl FaceGpu {
                 | wgpu::TextureUsages::COPY_SRC,
         );
         let color = texture.create_view(&Default::default());
-        let depth = tex(DEPTH, wgpu::TextureUsages::RENDER_ATTACHMENT).create_view(&Default::default());
+        let depth =
+            tex(DEPTH, wgpu::TextureUsages::RENDER_ATTACHMENT).create_view(&Default::default());
         let blit = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("face blit"),
             layout: &self.blit_layout,
@@ -430,7 +440,8 @@ pub fn render_frames(
     let mut gpu = FaceGpu::new(device, render_state.target_format);
     gpu.ensure_mesh(device, queue, face, generation)?;
     let row = size[0] * 4;
-    let padded = row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let padded =
+        row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
     let staging = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("face export"),
         size: u64::from(padded) * u64::from(size[1]),
@@ -474,7 +485,9 @@ pub fn render_frames(
             .map_err(|e| format!("map: {e}"))?;
         let mut rgba = Vec::with_capacity((row * size[1]) as usize);
         {
-            let data = slice.get_mapped_range().map_err(|e| format!("map: {e:?}"))?;
+            let data = slice
+                .get_mapped_range()
+                .map_err(|e| format!("map: {e:?}"))?;
             for y in 0..size[1] as usize {
                 let start = y * padded as usize;
                 rgba.extend_from_slice(&data[start..start + row as usize]);
@@ -531,8 +544,19 @@ impl egui_wgpu::CallbackTrait for FaceCallback {
             report(e);
             return Vec::new();
         }
-        let size = [self.size_px[0].clamp(1, 4096), self.size_px[1].clamp(1, 4096)];
-        if let Err(e) = gpu.draw(device, queue, encoder, &self.face, &self.weights, self.camera, size) {
+        let size = [
+            self.size_px[0].clamp(1, 4096),
+            self.size_px[1].clamp(1, 4096),
+        ];
+        if let Err(e) = gpu.draw(
+            device,
+            queue,
+            encoder,
+            &self.face,
+            &self.weights,
+            self.camera,
+            size,
+        ) {
             report(e);
             return Vec::new();
         }

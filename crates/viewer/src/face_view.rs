@@ -89,7 +89,8 @@ impl FaceView {
             FontId::monospace(12.0),
             Color32::from_gray(210),
         );
-        let mut top: Vec<(&String, &f32)> = input.weights.iter().filter(|(_, w)| **w > 0.01).collect();
+        let mut top: Vec<(&String, &f32)> =
+            input.weights.iter().filter(|(_, w)| **w > 0.01).collect();
         top.sort_by(|a, b| b.1.total_cmp(a.1));
         for (i, (name, w)) in top.iter().take(8).enumerate() {
             painter.text(
@@ -125,21 +126,45 @@ fn draw_diagram(p: &egui::Painter, rect: Rect, w: &BTreeMap<String, f32>, zoom: 
             .collect()
     };
     let jaw = g(&["jawOpen"]);
-    p.add(Shape::convex_polygon(ellipse(c + Vec2::new(0.0, s * 0.05 + jaw * s * 0.08), s * 0.7, s * (0.95 + jaw * 0.08), 48), skin, Stroke::new(1.0, Color32::from_rgb(150, 110, 95))));
+    p.add(Shape::convex_polygon(
+        ellipse(
+            c + Vec2::new(0.0, s * 0.05 + jaw * s * 0.08),
+            s * 0.7,
+            s * (0.95 + jaw * 0.08),
+            48,
+        ),
+        skin,
+        Stroke::new(1.0, Color32::from_rgb(150, 110, 95)),
+    ));
     // Eyes and brows.
     let blink = g(&["eyeBlink_L", "eyeBlink_R"]);
     let wide = g(&["eyeWide_L", "eyeWide_R"]);
     let squint = g(&["eyeSquint_L", "eyeSquint_R"]);
-    let brow_up = g(&["browInnerUp_L", "browInnerUp_R", "browOuterUp_L", "browOuterUp_R"]);
+    let brow_up = g(&[
+        "browInnerUp_L",
+        "browInnerUp_R",
+        "browOuterUp_L",
+        "browOuterUp_R",
+    ]);
     let brow_down = g(&["browDown_L", "browDown_R"]);
     for side in [-1.0f32, 1.0] {
         let e = c + Vec2::new(side * s * 0.28, -s * 0.22);
         let open = (0.09 * (1.0 - blink) * (1.0 - 0.5 * squint) + 0.05 * wide).max(0.005);
-        p.add(Shape::convex_polygon(ellipse(e, s * 0.12, s * open, 24), Color32::WHITE, Stroke::new(1.0, dark)));
+        p.add(Shape::convex_polygon(
+            ellipse(e, s * 0.12, s * open, 24),
+            Color32::WHITE,
+            Stroke::new(1.0, dark),
+        ));
         p.circle_filled(e, s * open.min(0.06), Color32::from_rgb(70, 50, 40));
         let by = e.y - s * (0.17 + 0.08 * brow_up - 0.06 * brow_down);
         let tilt = side * s * 0.04 * (brow_down - brow_up);
-        p.line_segment([pos2(e.x - s * 0.13, by - tilt * side.signum()), pos2(e.x + s * 0.13, by + tilt * side.signum())], Stroke::new(s * 0.03, Color32::from_rgb(90, 60, 45)));
+        p.line_segment(
+            [
+                pos2(e.x - s * 0.13, by - tilt * side.signum()),
+                pos2(e.x + s * 0.13, by + tilt * side.signum()),
+            ],
+            Stroke::new(s * 0.03, Color32::from_rgb(90, 60, 45)),
+        );
     }
     // Mouth.
     let smile = g(&["mouthSmile_L", "mouthSmile_R"]);
@@ -167,12 +192,21 @@ fn draw_diagram(p: &egui::Painter, rect: Rect, w: &BTreeMap<String, f32>, zoom: 
         let bulge = 1.0 - u * u;
         pts.push(mc + Vec2::new(u * half_w, open_dn * bulge + corner * u * u));
     }
-    p.add(Shape::closed_line(pts.clone(), Stroke::new(s * 0.035, Color32::from_rgb(170, 80, 80))));
+    p.add(Shape::closed_line(
+        pts.clone(),
+        Stroke::new(s * 0.035, Color32::from_rgb(170, 80, 80)),
+    ));
     p.add(Shape::Path(egui::epaint::PathShape {
         points: pts,
         closed: true,
         fill: Color32::from_rgb(80, 20, 25),
         stroke: egui::epaint::PathStroke::NONE,
     }));
-    p.text(rect.center_bottom() + Vec2::new(0.0, -6.0), Align2::CENTER_BOTTOM, "diagram view (no GPU face loaded)", FontId::proportional(11.0), Color32::from_gray(140));
+    p.text(
+        rect.center_bottom() + Vec2::new(0.0, -6.0),
+        Align2::CENTER_BOTTOM,
+        "diagram view (no GPU face loaded)",
+        FontId::proportional(11.0),
+        Color32::from_gray(140),
+    );
 }

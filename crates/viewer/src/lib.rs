@@ -28,6 +28,7 @@ pub mod playback;
 pub mod project;
 pub mod recent;
 pub mod source;
+pub mod spectrogram;
 pub mod timeline;
 pub mod waveform;
 
@@ -71,7 +72,10 @@ pub fn run(opts: ViewerOptions) -> Result<()> {
                 playback: playback::Playback::with_default_device(),
                 clock: Box::new(playback::SystemTime::default()),
             };
-            Ok(Box::new(Window(ViewerApp::new(config, cc.wgpu_render_state.as_ref()))))
+            Ok(Box::new(Window(ViewerApp::new(
+                config,
+                cc.wgpu_render_state.as_ref(),
+            ))))
         }),
     )
     .map_err(|e| ViewerError::Window(e.to_string()))

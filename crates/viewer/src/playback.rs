@@ -166,7 +166,11 @@ impl Playback {
     }
 
     pub fn set_speed(&mut self, speed: f64) {
-        let speed = if speed.is_finite() { speed.clamp(0.1, 4.0) } else { 1.0 };
+        let speed = if speed.is_finite() {
+            speed.clamp(0.1, 4.0)
+        } else {
+            1.0
+        };
         let pos = self.position();
         self.speed = speed;
         self.anchor(pos);
@@ -218,7 +222,11 @@ impl Playback {
 
     /// Moves the playhead (scrubbing).
     pub fn seek(&mut self, t: f64) {
-        let t = if t.is_finite() { t.clamp(0.0, self.duration) } else { 0.0 };
+        let t = if t.is_finite() {
+            t.clamp(0.0, self.duration)
+        } else {
+            0.0
+        };
         self.anchor(t);
         let now = self.time.now();
         if let Output::Device {

@@ -172,7 +172,11 @@ impl Project {
         match obj.get("format").and_then(|f| f.as_str()) {
             Some(PROJECT_FORMAT) => {}
             Some(other) => return Err(format_err(format!("format is {other:?}"))),
-            None => return Err(format_err("no \"format\": \"kuchipaku-project\" field".into())),
+            None => {
+                return Err(format_err(
+                    "no \"format\": \"kuchipaku-project\" field".into(),
+                ));
+            }
         }
         let version = obj
             .get("version")
@@ -277,7 +281,10 @@ impl Project {
 /// The recovery file that autosave writes for `project` (beside it): `name.kuchipaku.json` →
 /// `name.kuchipaku.json.recovery`.
 pub fn recovery_path(project: &Path) -> PathBuf {
-    let mut name = project.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+    let mut name = project
+        .file_name()
+        .map(|n| n.to_os_string())
+        .unwrap_or_default();
     name.push(".recovery");
     project.with_file_name(name)
 }
@@ -504,8 +511,13 @@ mod tests {
         fs::write(&path, future).expect("write");
         let err = Project::load(&path).expect_err("must refuse");
         let msg = err.to_string();
-        assert!(msg.contains("version 7") && msg.contains("new.kuchipaku.json"), "{msg}");
-        let err = Project::default().save(&path).expect_err("must not overwrite");
+        assert!(
+            msg.contains("version 7") && msg.contains("new.kuchipaku.json"),
+            "{msg}"
+        );
+        let err = Project::default()
+            .save(&path)
+            .expect_err("must not overwrite");
         assert!(matches!(err, ViewerError::ReadOnly { .. }));
         assert_eq!(fs::read_to_string(&path).expect("read"), future);
     }
@@ -599,8 +611,17 @@ mod tests {
 
     #[test]
     fn relative_paths() {
-        assert_eq!(relative_string(Path::new("/a/b/c.wav"), Path::new("/a/b")), "c.wav");
-        assert_eq!(relative_string(Path::new("/a/x/c.wav"), Path::new("/a/b")), "../x/c.wav");
-        assert_eq!(relative_string(Path::new("/a/b/../c.wav"), Path::new("/a")), "c.wav");
+        assert_eq!(
+            relative_string(Path::new("/a/b/c.wav"), Path::new("/a/b")),
+            "c.wav"
+        );
+        assert_eq!(
+            relative_string(Path::new("/a/x/c.wav"), Path::new("/a/b")),
+            "../x/c.wav"
+        );
+        assert_eq!(
+            relative_string(Path::new("/a/b/../c.wav"), Path::new("/a")),
+            "c.wav"
+        );
     }
 }

@@ -61,10 +61,20 @@ mod tests {
         let tmp = tempfile::tempdir().expect("tempdir");
         let mut r = Recent::load(tmp.path());
         assert!(r.paths.is_empty());
-        for p in ["/a.kuchipaku.json", "/b.kuchipaku.json", "/a.kuchipaku.json"] {
+        for p in [
+            "/a.kuchipaku.json",
+            "/b.kuchipaku.json",
+            "/a.kuchipaku.json",
+        ] {
             r.add(tmp.path(), Path::new(p));
         }
         let back = Recent::load(tmp.path());
-        assert_eq!(back.paths, [PathBuf::from("/a.kuchipaku.json"), PathBuf::from("/b.kuchipaku.json")]);
+        assert_eq!(
+            back.paths,
+            [
+                PathBuf::from("/a.kuchipaku.json"),
+                PathBuf::from("/b.kuchipaku.json")
+            ]
+        );
     }
 }

@@ -42,15 +42,26 @@ pub struct Phone {
     pub label: String,
 }
 
-/// Reads a phone alignment (`start end phone` in seconds; HTK 100 ns units are recognised).
+/// Reads a phone alignment with the analysis crate's readers (Julius `.lab`, HTK, TextGrid, MFA,
+/// Rhubarb…, chosen by content).
 pub fn load_alignment(path: &Path) -> Result<Vec<Phone>> {
-    let text = std::fs::read_to_string(path).map_err(|e| ViewerError::io(path, e))?;
-    parse_lab(&text).map_err(|(line, message)| ViewerError::Input {
+    let al = kuchipaku_analysis::align::read_alignment(path, None).map_err(|e| ViewerError::Input {
         path: path.to_path_buf(),
-        message: format!("line {line}: {message}"),
-    })
+        message: strip_path(&e.to_string(), path),
+    })?;
+    Ok(al
+        .segments
+        .into_iter()
+        .map(|s| Phone {
+            start: s.start,
+            end: s.end,
+            label: s.phone,
+        })
+        .collect())
 }
 
+/// The fallback reader for `start end phone` lines (seconds; HTK 100 ns units recognised).
+#[cfg(test)]
 fn parse_lab(text: &str) -> std::result::Result<Vec<Phone>, (usize, String)> {
     let mut rows = Vec::new();
     for (n, line) in text.lines().enumerate() {
@@ -68,7 +79,11 @@ fn parse_lab(text: &str) -> std::result::Result<Vec<Phone>, (usize, String)> {
         rows.push((parse(a)?, parse(b)?, label));
     }
     // HTK labels count 100 ns units: a plain-seconds file never reaches 10^5.
-    let scale = if rows.iter().any(|r| r.1 > 1e5) { 1e-7 } else { 1.0 };
+    let scale = if rows.iter().any(|r| r.1 > 1e5) {
+        1e-7
+    } else {
+        1.0
+    };
     Ok(rows
         .into_iter()
         .filter(|(a, b, _)| b > a)
@@ -83,18 +98,47 @@ fn parse_lab(text: &str) -> std::result::Result<Vec<Phone>, (usize, String)> {
 /// How the track was made, for the status bar.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TrackOrigin {
+    /// The analysis crate's pipeline (acoustic analysis, plus the timing model when there is an
+    /// alignment): what `kuchipaku analyze` writes.
+    Pipeline,
     /// From the phone alignment (vowels and m/b/p closures at their labelled times).
     Alignment,
     /// Loudness only (no alignment): the mouth follows the envelope.
     Loudness,
 }
 
-/// The mouth-shape weights α for the audio at `fps`.
-///
-/// Until the analysis crate's audio-only pipeline is wired in, this builds α from the alignment:
-/// each vowel phone drives its shape, m/b/p (and ん before them) the closed shape, with a short
-/// cross-fade so the mouth moves rather than jumps. Without an alignment the loudness envelope
-/// opens an "a".
+/// The track `kuchipaku analyze` makes for these inputs (same pipeline and options).
+pub fn analyze_pipeline(
+    audio: &Path,
+    alignment: Option<&Path>,
+    calibration: Option<&Path>,
+    fps: f64,
+) -> Result<Track> {
+    let calibration_data = match calibration {
+        Some(c) if c.is_file() => Some(kuchipaku_analysis::calibration::Calibration::load(c).map_err(|e| {
+            ViewerError::Input {
+                path: c.to_path_buf(),
+                message: strip_path(&e.to_string(), c),
+            }
+        })?),
+        _ => None,
+    };
+    let opts = kuchipaku_analysis::pipeline::AnalyzeOptions {
+        fps,
+        calibration: calibration_data,
+        calibration_path: calibration.map(Path::to_path_buf),
+        alignment: alignment.map(Path::to_path_buf),
+        ..Default::default()
+    };
+    kuchipaku_analysis::pipeline::analyze(audio, &opts).map_err(|e| ViewerError::Audio {
+        path: audio.to_path_buf(),
+        message: strip_path(&e.to_string(), audio),
+    })
+}
+
+/// A simple track when the pipeline fails on these inputs: each vowel phone of the alignment
+/// drives its shape, m/b/p (and ん before them) the closed shape, with a short cross-fade so the
+/// mouth moves rather than jumps; without an alignment the loudness envelope opens an "a".
 pub fn analyze(audio: &AudioData, phones: Option<&[Phone]>, fps: f64) -> (Track, TrackOrigin) {
     let duration = audio.duration();
     let frames = (duration * fps).ceil().max(1.0) as usize;
@@ -188,92 +232,64 @@ fn fill_from_alignment(track: &mut Track, phones: &[Phone]) {
     }
 }
 
-/// Mouth shapes and emotions as weighted sets of the model's morph targets.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Mapping {
-    pub shapes: BTreeMap<String, Vec<(String, f32)>>,
-    pub emotions: BTreeMap<String, Vec<(String, f32)>>,
-}
+/// Mouth shapes and emotions as weighted sets of the model's morph targets (the morph crate's
+/// character mapping).
+pub type Mapping = kuchipaku_morph::Character;
 
-/// Reads a character mapping (`visemes_ja`/`shapes` and `emotions` objects of target weights).
+/// Reads a character mapping (`assets/face/*.mapping.json`).
 pub fn load_mapping(path: &Path) -> Result<Mapping> {
-    let text = std::fs::read_to_string(path).map_err(|e| ViewerError::io(path, e))?;
-    let err = |message: String| ViewerError::Input {
+    kuchipaku_morph::Character::load(path).map_err(|e| ViewerError::Input {
         path: path.to_path_buf(),
-        message,
-    };
-    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| err(e.to_string()))?;
-    let table = |key: &str| -> BTreeMap<String, Vec<(String, f32)>> {
-        v.get(key)
-            .and_then(|o| o.as_object())
-            .map(|o| {
-                o.iter()
-                    .filter_map(|(name, targets)| {
-                        let t = targets.as_object()?;
-                        let list = t
-                            .iter()
-                            .filter_map(|(k, w)| {
-                                let w = w.as_f64()? as f32;
-                                w.is_finite().then(|| (k.clone(), w))
-                            })
-                            .collect();
-                        Some((name.clone(), list))
-                    })
-                    .collect()
-            })
-            .unwrap_or_default()
-    };
-    let mut shapes = table("visemes_ja");
-    if shapes.is_empty() {
-        shapes = table("shapes");
-    }
-    let emotions = table("emotions");
-    if shapes.is_empty() && emotions.is_empty() {
-        return Err(err("no mouth shapes or emotions (expected a \"visemes_ja\" object)".into()));
-    }
-    Ok(Mapping { shapes, emotions })
+        message: strip_path(&e.to_string(), path),
+    })
 }
 
-/// Target weights at picture time `t`:
-/// `w_k = clamp(γ(t)·Σ_i α_i·m_ik + Σ_j β_j(t)·e_jk + Δm_k(t), 0, 1)`.
+/// Target weights at picture time `t`, by the morph crate's composition (the same as `export`):
+/// `w_k = γ(t)·Σ_i α_i·m_ik + Σ_j β_j(t)·e_jk + Δm_k(t)` with its documented conflict rules,
+/// clamped to [0, 1]. `targets` are the face's target names; without a face, every target the
+/// mapping names.
 pub fn compose(
     track: Option<&Track>,
     mapping: &Mapping,
+    targets: Option<&[String]>,
     scene: &Scene,
     t: f64,
 ) -> BTreeMap<String, f32> {
-    let mut w: BTreeMap<String, f32> = BTreeMap::new();
-    let gamma = scene.gamma.eval(t);
-    if let Some(track) = track
-        && !track.is_empty()
-    {
-        let n = track.frame_at(t);
-        for (i, shape) in track.shapes.iter().enumerate() {
-            let alpha = track.weights[n].get(i).copied().unwrap_or(0.0);
-            if alpha == 0.0 {
-                continue;
-            }
-            for (target, m) in mapping.shapes.get(shape).into_iter().flatten() {
-                *w.entry(target.clone()).or_default() += gamma * alpha * m;
-            }
+    let all: Vec<String>;
+    let names: &[String] = match targets {
+        Some(n) => n,
+        None => {
+            let set: std::collections::BTreeSet<&String> = mapping
+                .mouth_shapes
+                .values()
+                .chain(mapping.emotions.values())
+                .flat_map(|s| s.keys())
+                .chain(scene.target_tweaks.keys())
+                .collect();
+            all = set.into_iter().cloned().collect();
+            &all
         }
-    }
-    for (emotion, curve) in &scene.emotions {
-        let beta = curve.eval(t);
-        if beta == 0.0 {
-            continue;
-        }
-        for (target, e) in mapping.emotions.get(emotion).into_iter().flatten() {
-            *w.entry(target.clone()).or_default() += beta * e;
-        }
-    }
-    for (target, curve) in &scene.target_tweaks {
-        *w.entry(target.clone()).or_default() += curve.eval(t);
-    }
-    for v in w.values_mut() {
-        *v = if v.is_finite() { v.clamp(0.0, 1.0) } else { 0.0 };
-    }
-    w
+    };
+    let (shapes, alpha): (&[String], &[f32]) = match track {
+        Some(tr) if !tr.is_empty() => (&tr.shapes, &tr.weights[tr.frame_at(t)]),
+        _ => (&[], &[]),
+    };
+    let emotions = scene.emotions_at(t);
+    let tweaks: BTreeMap<String, f32> = scene
+        .target_tweaks
+        .iter()
+        .map(|(k, c)| (k.clone(), c.eval(t)))
+        .collect();
+    let w = kuchipaku_morph::compose::target_weights(
+        mapping,
+        names,
+        shapes,
+        alpha,
+        scene.gamma.eval(t),
+        &emotions,
+        &tweaks,
+    );
+    names.iter().cloned().zip(w).collect()
 }
 
 /// Error messages from the other crates already start with the path; the viewer adds it itself.
@@ -292,8 +308,10 @@ mod tests {
 
     fn mapping() -> Mapping {
         let mut m = Mapping::default();
-        m.shapes
-            .insert("a".into(), vec![("jawOpen".into(), 0.5), ("lipsUp".into(), 0.2)]);
+        m.shapes.insert(
+            "a".into(),
+            vec![("jawOpen".into(), 0.5), ("lipsUp".into(), 0.2)],
+        );
         m.emotions.insert("joy".into(), vec![("smile".into(), 0.8)]);
         m
     }
@@ -311,14 +329,19 @@ mod tests {
             interp: Interp::Linear,
         });
         scene.emotions.insert("joy".into(), joy);
-        scene.target_tweaks.insert("jawOpen".into(), Curve::constant(0.1));
-        let w = compose(Some(&track), &mapping(), &scene, 0.35);
+        scene
+            .target_tweaks
+            .insert("jawOpen".into(), Curve::constant(0.1));
+        let w = compose(Some(&track), &mapping(), None, &scene, 0.35);
         assert!((w["jawOpen"] - (1.5 * 0.8 * 0.5 + 0.1)).abs() < 1e-6);
         assert!((w["lipsUp"] - 1.5 * 0.8 * 0.2).abs() < 1e-6);
         assert!((w["smile"] - 0.4).abs() < 1e-6);
         scene.gamma = Curve::constant(10.0);
-        assert_eq!(compose(Some(&track), &mapping(), &scene, 0.35)["jawOpen"], 1.0);
-        let w = compose(Some(&track), &mapping(), &scene, 0.05);
+        assert_eq!(
+            compose(Some(&track), &mapping(), None, &scene, 0.35)["jawOpen"],
+            1.0
+        );
+        let w = compose(Some(&track), &mapping(), None, &scene, 0.05);
         assert!((w["jawOpen"] - 0.1).abs() < 1e-6, "no α outside frame 3");
     }
 
@@ -347,6 +370,10 @@ mod tests {
         assert_eq!(t.weight(25, "m_b_p"), 1.0);
         assert_eq!(t.weight(65, "m_b_p"), 1.0, "ん before b closes");
         assert_eq!(t.weight(5, "a"), 0.0);
-        assert!(t.weights.iter().all(|r| r.iter().sum::<f32>() <= 1.0 + 1e-6));
+        assert!(
+            t.weights
+                .iter()
+                .all(|r| r.iter().sum::<f32>() <= 1.0 + 1e-6)
+        );
     }
 }

@@ -8,6 +8,7 @@
 
 use crate::edit::{self, CurveId, KeyRef, Selection};
 use crate::source::Phone;
+use crate::spectrogram::{self, Spectrogram};
 use crate::waveform::Waveform;
 use egui::{Align2, Color32, FontId, Pos2, Rect, Sense, Shape, Stroke, StrokeKind, Ui, Vec2, pos2};
 use kuchipaku_analysis::Track;
@@ -33,6 +34,8 @@ pub struct TimelineInput<'a> {
     pub scene: &'a mut Scene,
     pub track: Option<&'a Track>,
     pub waveform: Option<&'a Waveform>,
+    /// The spectrogram lane, when shown, with the audio's generation (for the texture cache).
+    pub spectrogram: Option<(&'a Spectrogram, u64)>,
     pub phones: &'a [Phone],
     pub playhead: f64,
     pub duration: f64,
@@ -67,6 +70,7 @@ pub struct Timeline {
     box_select: Option<(CurveId, Pos2)>,
     fitted_to: f64,
     last_axis: Option<Axis>,
+    spec_texture: Option<(u64, egui::TextureHandle)>,
     /// Where each curve lane was drawn last frame (for tests and tools driving the UI).
     pub curve_rects: Vec<(CurveId, Rect)>,
 }
@@ -81,6 +85,7 @@ impl Default for Timeline {
             box_select: None,
             fitted_to: -1.0,
             last_axis: None,
+            spec_texture: None,
             curve_rects: Vec::new(),
         }
     }
@@ -135,7 +140,10 @@ impl Timeline {
 
     /// The rectangle of a curve's lane as last drawn.
     pub fn lane_rect(&self, id: &CurveId) -> Option<Rect> {
-        self.curve_rects.iter().find(|(c, _)| c == id).map(|(_, r)| *r)
+        self.curve_rects
+            .iter()
+            .find(|(c, _)| c == id)
+            .map(|(_, r)| *r)
     }
 
     /// Screen position of a key as last drawn.
@@ -143,12 +151,19 @@ impl Timeline {
         let rect = self.lane_rect(&k.curve)?;
         let key = edit::curve(scene, &k.curve)?.keys.get(k.index)?;
         let (lo, hi) = k.curve.range();
-        let y = rect.bottom() - 3.0 - (key.value.clamp(lo, hi) - lo) / (hi - lo) * (rect.height() - 6.0);
+        let y = rect.bottom()
+            - 3.0
+            - (key.value.clamp(lo, hi) - lo) / (hi - lo) * (rect.height() - 6.0);
         Some(pos2(self.x_of(key.t)?, y))
     }
 
     /// Adds a key on the active curve at `t` with the curve's current value there.
-    pub fn insert_at(&mut self, scene: &mut Scene, t: f64, fps: Option<f64>) -> Option<(String, Scene)> {
+    pub fn insert_at(
+        &mut self,
+        scene: &mut Scene,
+        t: f64,
+        fps: Option<f64>,
+    ) -> Option<(String, Scene)> {
         let before = scene.clone();
         let t = fps.map_or(t, |f| edit::snap_to_frame(t, f));
         let value = edit::curve(scene, &self.active).map_or(0.0, |c| c.eval(t));
@@ -165,7 +180,12 @@ impl Timeline {
         let before = scene.clone();
         let n = edit::delete_keys(scene, &self.selection);
         self.selection.clear();
-        (n > 0).then(|| (format!("Delete {n} key{}", if n == 1 { "" } else { "s" }), before))
+        (n > 0).then(|| {
+            (
+                format!("Delete {n} key{}", if n == 1 { "" } else { "s" }),
+                before,
+            )
+        })
     }
 
     /// Draws the timeline into `ui` and handles its gestures.
@@ -200,7 +220,11 @@ impl Timeline {
         let _ = r;
 
         // Lanes.
-        let mut lanes: Vec<(Lane, f32)> = vec![(Lane::Wave, 56.0), (Lane::Phones, 22.0)];
+        let mut lanes: Vec<(Lane, f32)> = vec![(Lane::Wave, 56.0)];
+        if input.spectrogram.is_some() {
+            lanes.push((Lane::Spectrogram, 90.0));
+        }
+        lanes.push((Lane::Phones, 22.0));
         if input.track.is_some() {
             lanes.push((Lane::Alpha, 56.0));
         }
@@ -237,13 +261,22 @@ impl Timeline {
         let area = Rect::from_x_y_ranges(axis.x0..=axis.x0 + axis.w, full.top()..=lanes_bottom);
         let painter = ui.painter_at(area);
         if let Some((a, b)) = input.loop_range {
-            let lr = Rect::from_x_y_ranges(axis.x(a)..=axis.x(b), full.top()..=full.top() + RULER_H);
+            let lr =
+                Rect::from_x_y_ranges(axis.x(a)..=axis.x(b), full.top()..=full.top() + RULER_H);
             painter.rect_filled(lr, 0.0, Color32::from_rgba_unmultiplied(90, 160, 255, 70));
         }
         let x = axis.x(input.playhead);
-        painter.vline(x, full.top()..=lanes_bottom, Stroke::new(1.5, Color32::from_rgb(255, 80, 60)));
+        painter.vline(
+            x,
+            full.top()..=lanes_bottom,
+            Stroke::new(1.5, Color32::from_rgb(255, 80, 60)),
+        );
         painter.add(Shape::convex_polygon(
-            vec![pos2(x - 6.0, full.top()), pos2(x + 6.0, full.top()), pos2(x, full.top() + 9.0)],
+            vec![
+                pos2(x - 6.0, full.top()),
+                pos2(x + 6.0, full.top()),
+                pos2(x, full.top() + 9.0),
+            ],
             Color32::from_rgb(255, 80, 60),
             Stroke::NONE,
         ));
@@ -312,7 +345,48 @@ impl Timeline {
                         x += 1.0;
                     }
                 } else {
-                    clip.text(rect.center(), Align2::CENTER_CENTER, "no audio", FontId::proportional(12.0), Color32::GRAY);
+                    clip.text(
+                        rect.center(),
+                        Align2::CENTER_CENTER,
+                        "no audio",
+                        FontId::proportional(12.0),
+                        Color32::GRAY,
+                    );
+                }
+            }
+            Lane::Spectrogram => {
+                painter.text(hp, Align2::LEFT_TOP, "Spectrogram", font, text);
+                painter.text(hp + Vec2::new(0.0, 16.0), Align2::LEFT_TOP, "0-5 kHz, F1 F2 F3", FontId::proportional(11.0), Color32::from_gray(160));
+                let Some((spec, generation)) = input.spectrogram else { return };
+                if self.spec_texture.as_ref().is_none_or(|(g, _)| *g != generation) {
+                    let tex = ui.ctx().load_texture("kuchipaku-spectrogram", spec.image.clone(), egui::TextureOptions::LINEAR);
+                    self.spec_texture = Some((generation, tex));
+                }
+                if let Some((_, tex)) = &self.spec_texture
+                    && spec.duration > 0.0
+                {
+                    let a = axis.t(rect.left()).max(0.0);
+                    let b = axis.t(rect.right()).min(spec.duration);
+                    if b > a {
+                        let r = Rect::from_x_y_ranges(axis.x(a)..=axis.x(b), rect.y_range());
+                        let uv = Rect::from_x_y_ranges((a / spec.duration) as f32..=(b / spec.duration) as f32, 0.0..=1.0);
+                        clip.image(tex.id(), r, uv, Color32::WHITE);
+                    }
+                }
+                let colors = [Color32::from_rgb(255, 60, 60), Color32::from_rgb(255, 170, 40), Color32::from_rgb(250, 250, 120)];
+                for (t, f) in &spec.formants {
+                    let x = axis.x(*t);
+                    if x < rect.left() || x > rect.right() {
+                        continue;
+                    }
+                    for (k, hz) in f.iter().enumerate() {
+                        if let Some(hz) = hz {
+                            let y = rect.bottom() - (f64::from(*hz) / spectrogram::MAX_HZ) as f32 * rect.height();
+                            if y >= rect.top() {
+                                clip.circle_filled(pos2(x, y), 1.3, colors[k]);
+                            }
+                        }
+                    }
                 }
             }
             Lane::Phones => {
@@ -322,11 +396,18 @@ impl Timeline {
                     if b < rect.left() || a > rect.right() {
                         continue;
                     }
-                    let r = Rect::from_x_y_ranges(a..=b, rect.y_range()).shrink2(Vec2::new(0.5, 1.0));
+                    let r =
+                        Rect::from_x_y_ranges(a..=b, rect.y_range()).shrink2(Vec2::new(0.5, 1.0));
                     let fill = phone_color(&p.label);
                     clip.rect_filled(r, 2.0, fill);
                     if r.width() > 10.0 {
-                        clip.text(r.center(), Align2::CENTER_CENTER, &p.label, FontId::monospace(11.0), Color32::BLACK);
+                        clip.text(
+                            r.center(),
+                            Align2::CENTER_CENTER,
+                            &p.label,
+                            FontId::monospace(11.0),
+                            Color32::BLACK,
+                        );
                     }
                 }
             }
@@ -337,7 +418,13 @@ impl Timeline {
                 let mut lx = hp.x;
                 for (i, s) in track.shapes.iter().enumerate() {
                     let c = SHAPE_COLORS[i % SHAPE_COLORS.len()];
-                    let r = painter.text(pos2(lx, hp.y + 18.0), Align2::LEFT_TOP, s, FontId::proportional(11.0), c);
+                    let r = painter.text(
+                        pos2(lx, hp.y + 18.0),
+                        Align2::LEFT_TOP,
+                        s,
+                        FontId::proportional(11.0),
+                        c,
+                    );
                     lx = r.right() + 5.0;
                 }
                 let n = track.len();
@@ -350,10 +437,16 @@ impl Timeline {
                     let pts: Vec<Pos2> = (f0..=f1)
                         .map(|f| {
                             let v = track.weights[f].get(si).copied().unwrap_or(0.0);
-                            pos2(axis.x(track.time(f)), rect.bottom() - 2.0 - v * (rect.height() - 4.0))
+                            pos2(
+                                axis.x(track.time(f)),
+                                rect.bottom() - 2.0 - v * (rect.height() - 4.0),
+                            )
                         })
                         .collect();
-                    clip.add(Shape::line(pts, Stroke::new(1.3, SHAPE_COLORS[si % SHAPE_COLORS.len()])));
+                    clip.add(Shape::line(
+                        pts,
+                        Stroke::new(1.3, SHAPE_COLORS[si % SHAPE_COLORS.len()]),
+                    ));
                 }
             }
             Lane::Curve(id) => {
@@ -380,7 +473,13 @@ impl Timeline {
         let yv = |y: f32| lo + (rect.bottom() - 3.0 - y) / (rect.height() - 6.0) * (hi - lo);
         let hp = header.left_top() + Vec2::new(6.0, 4.0);
         let value_now = edit::curve(input.scene, id).map_or(0.0, |c| c.eval(input.playhead));
-        painter.text(hp, Align2::LEFT_TOP, id.label(), FontId::proportional(12.0), Color32::from_gray(230));
+        painter.text(
+            hp,
+            Align2::LEFT_TOP,
+            id.label(),
+            FontId::proportional(12.0),
+            Color32::from_gray(230),
+        );
         painter.text(
             hp + Vec2::new(0.0, 16.0),
             Align2::LEFT_TOP,
@@ -396,7 +495,11 @@ impl Timeline {
 
         // Guides at the range ends and 1.
         for v in [lo, 1.0, hi] {
-            clip.hline(rect.x_range(), vy(v), Stroke::new(1.0, Color32::from_gray(if v == 1.0 { 55 } else { 45 })));
+            clip.hline(
+                rect.x_range(),
+                vy(v),
+                Stroke::new(1.0, Color32::from_gray(if v == 1.0 { 55 } else { 45 })),
+            );
         }
         let curve = edit::curve(input.scene, id).cloned().unwrap_or_default();
         let color = if matches!(id, CurveId::Gamma) {
@@ -413,7 +516,11 @@ impl Timeline {
         clip.add(Shape::line(pts, Stroke::new(1.8, color)));
 
         // Interaction on the lane body.
-        let resp = ui.interact(rect, ui.scope_id().with(("lane", id)), Sense::click_and_drag());
+        let resp = ui.interact(
+            rect,
+            ui.scope_id().with(("lane", id)),
+            Sense::click_and_drag(),
+        );
         let pointer = resp.interact_pointer_pos().or(resp.hover_pos());
         let hit = |p: Pos2| -> Option<usize> {
             curve
@@ -434,7 +541,10 @@ impl Timeline {
         {
             self.active = id.clone();
             if let Some(i) = hit(start) {
-                let k = KeyRef { curve: id.clone(), index: i };
+                let k = KeyRef {
+                    curve: id.clone(),
+                    index: i,
+                };
                 if !self.selection.contains(&k) {
                     if !additive {
                         self.selection.clear();
@@ -472,7 +582,10 @@ impl Timeline {
             && *input.scene != drag.before
         {
             let n = drag.origin.len();
-            out.edit = Some((format!("Move {n} key{}", if n == 1 { "" } else { "s" }), drag.before));
+            out.edit = Some((
+                format!("Move {n} key{}", if n == 1 { "" } else { "s" }),
+                drag.before,
+            ));
         }
         if let Some((bid, start)) = &self.box_select
             && bid == id
@@ -480,14 +593,22 @@ impl Timeline {
             if let Some(p) = pointer {
                 let r = Rect::from_two_pos(*start, p);
                 clip.rect_filled(r, 0.0, Color32::from_rgba_unmultiplied(120, 160, 255, 40));
-                clip.rect_stroke(r, 0.0, Stroke::new(1.0, Color32::from_rgb(120, 160, 255)), StrokeKind::Inside);
+                clip.rect_stroke(
+                    r,
+                    0.0,
+                    Stroke::new(1.0, Color32::from_rgb(120, 160, 255)),
+                    StrokeKind::Inside,
+                );
                 if resp.drag_stopped() {
                     if !additive {
                         self.selection.clear();
                     }
                     for (i, k) in curve.keys.iter().enumerate() {
                         if r.contains(pos2(axis.x(k.t), vy(k.value.clamp(lo, hi)))) {
-                            self.selection.insert(KeyRef { curve: id.clone(), index: i });
+                            self.selection.insert(KeyRef {
+                                curve: id.clone(),
+                                index: i,
+                            });
                         }
                     }
                     self.box_select = None;
@@ -503,7 +624,10 @@ impl Timeline {
             self.active = id.clone();
             match hit(p) {
                 Some(i) => {
-                    let k = KeyRef { curve: id.clone(), index: i };
+                    let k = KeyRef {
+                        curve: id.clone(),
+                        index: i,
+                    };
                     if additive {
                         if !self.selection.remove(&k) {
                             self.selection.insert(k);
@@ -537,7 +661,10 @@ impl Timeline {
             && let Some(p) = pointer
             && let Some(i) = hit(p)
         {
-            let k = KeyRef { curve: id.clone(), index: i };
+            let k = KeyRef {
+                curve: id.clone(),
+                index: i,
+            };
             if !self.selection.contains(&k) {
                 self.selection = [k].into_iter().collect();
             }
@@ -548,7 +675,11 @@ impl Timeline {
                 return;
             }
             ui.label(format!("{} key(s)", self.selection.len()));
-            for (name, interp) in [("Step", Interp::Step), ("Linear", Interp::Linear), ("Smooth", Interp::Smooth)] {
+            for (name, interp) in [
+                ("Step", Interp::Step),
+                ("Linear", Interp::Linear),
+                ("Smooth", Interp::Smooth),
+            ] {
                 if ui.button(name).clicked() {
                     let before = input.scene.clone();
                     edit::set_interp(input.scene, &self.selection, interp);
@@ -566,12 +697,29 @@ impl Timeline {
         let curve = edit::curve(input.scene, id).cloned().unwrap_or_default();
         for (i, k) in curve.keys.iter().enumerate() {
             let c = pos2(axis.x(k.t), vy(k.value.clamp(lo, hi)));
-            let sel = self.selection.contains(&KeyRef { curve: id.clone(), index: i });
-            let fill = if sel { Color32::from_rgb(255, 220, 60) } else { Color32::from_gray(235) };
+            let sel = self.selection.contains(&KeyRef {
+                curve: id.clone(),
+                index: i,
+            });
+            let fill = if sel {
+                Color32::from_rgb(255, 220, 60)
+            } else {
+                Color32::from_gray(235)
+            };
             let r = KEY_R;
             let shape = match k.interp {
-                Interp::Step => vec![c + Vec2::new(-r, -r), c + Vec2::new(r, -r), c + Vec2::new(r, r), c + Vec2::new(-r, r)],
-                Interp::Linear => vec![c + Vec2::new(0.0, -r - 1.0), c + Vec2::new(r + 1.0, 0.0), c + Vec2::new(0.0, r + 1.0), c + Vec2::new(-r - 1.0, 0.0)],
+                Interp::Step => vec![
+                    c + Vec2::new(-r, -r),
+                    c + Vec2::new(r, -r),
+                    c + Vec2::new(r, r),
+                    c + Vec2::new(-r, r),
+                ],
+                Interp::Linear => vec![
+                    c + Vec2::new(0.0, -r - 1.0),
+                    c + Vec2::new(r + 1.0, 0.0),
+                    c + Vec2::new(0.0, r + 1.0),
+                    c + Vec2::new(-r - 1.0, 0.0),
+                ],
                 Interp::Smooth => (0..10)
                     .map(|j| {
                         let a = j as f32 / 10.0 * std::f32::consts::TAU;
@@ -579,7 +727,11 @@ impl Timeline {
                     })
                     .collect(),
             };
-            clip.add(Shape::convex_polygon(shape, fill, Stroke::new(1.0, Color32::BLACK)));
+            clip.add(Shape::convex_polygon(
+                shape,
+                fill,
+                Stroke::new(1.0, Color32::BLACK),
+            ));
         }
     }
 }
@@ -587,6 +739,7 @@ impl Timeline {
 #[derive(Debug, Clone)]
 enum Lane {
     Wave,
+    Spectrogram,
     Phones,
     Alpha,
     Curve(CurveId),
@@ -612,16 +765,24 @@ fn draw_ruler(ui: &Ui, rect: Rect, axis: Axis, fps: f64) {
     let span = axis.t1 - axis.t0;
     // A tick step giving labels about 80 px apart.
     let target = span * 80.0 / f64::from(axis.w);
-    let step = [0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 30.0, 60.0]
-        .into_iter()
-        .find(|s| *s >= target)
-        .unwrap_or(120.0);
+    let step = [
+        0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 30.0, 60.0,
+    ]
+    .into_iter()
+    .find(|s| *s >= target)
+    .unwrap_or(120.0);
     let mut t = (axis.t0 / step).floor() * step;
     while t <= axis.t1 {
         let x = axis.x(t);
         p.vline(x, rect.y_range(), Stroke::new(1.0, Color32::from_gray(90)));
         if t >= -1e-9 {
-            p.text(pos2(x + 3.0, rect.top() + 3.0), Align2::LEFT_TOP, format!("{t:.2}s"), FontId::monospace(10.0), Color32::from_gray(200));
+            p.text(
+                pos2(x + 3.0, rect.top() + 3.0),
+                Align2::LEFT_TOP,
+                format!("{t:.2}s"),
+                FontId::monospace(10.0),
+                Color32::from_gray(200),
+            );
         }
         t += step;
     }
@@ -630,7 +791,11 @@ fn draw_ruler(ui: &Ui, rect: Rect, axis: Axis, fps: f64) {
         let mut f = (axis.t0 * fps).floor().max(0.0);
         while f / fps <= axis.t1 {
             let x = axis.x(f / fps);
-            p.vline(x, rect.bottom() - 4.0..=rect.bottom(), Stroke::new(1.0, Color32::from_gray(140)));
+            p.vline(
+                x,
+                rect.bottom() - 4.0..=rect.bottom(),
+                Stroke::new(1.0, Color32::from_gray(140)),
+            );
             f += 1.0;
         }
     }

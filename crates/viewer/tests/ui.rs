@@ -11,7 +11,9 @@ use kuchipaku_viewer::{AppConfig, Project, ViewerApp};
 use std::path::{Path, PathBuf};
 
 fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
 }
 
 fn face_path() -> PathBuf {
@@ -27,7 +29,11 @@ struct Fixture {
 /// A project in a temp folder beside copies of the test audio, alignment and mapping.
 fn fixture(face: bool) -> Fixture {
     let dir = tempfile::tempdir().expect("tempdir");
-    for f in ["spk1_s01.wav", "spk1_s01.julius.lab", "ict_face_arkit.mapping.json"] {
+    for f in [
+        "spk1_s01.wav",
+        "spk1_s01.julius.lab",
+        "ict_face_arkit.mapping.json",
+    ] {
         std::fs::copy(data(f), dir.path().join(f)).expect("copy test data");
     }
     let project = dir.path().join("line.kuchipaku.json");
@@ -58,7 +64,10 @@ fn config(fx: &Fixture, path: &Path) -> AppConfig {
 }
 
 fn harness(fx: &Fixture, path: &Path) -> Harness<'static, ViewerApp> {
-    let rs = create_render_state(default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
+    let rs = create_render_state(
+        default_wgpu_setup(),
+        egui_wgpu::RendererOptions::PREDICTABLE,
+    );
     let app = ViewerApp::new(config(fx, path), Some(&rs));
     let mut h = Harness::builder()
         .with_size(Vec2::new(1280.0, 720.0))
@@ -136,7 +145,11 @@ fn region_diff(a: &image::RgbaImage, b: &image::RgbaImage, r: egui::Rect) -> f64
 fn add_drag_undo_save_reopen() {
     let fx = fixture(true);
     let mut h = harness(&fx, &fx.project);
-    assert!(h.state().doc.problems.is_empty(), "{:?}", h.state().doc.problems);
+    assert!(
+        h.state().doc.problems.is_empty(),
+        "{:?}",
+        h.state().doc.problems
+    );
     assert!(h.state().doc.face.is_some());
     // Playhead in the first あ of ママ (0.3925-0.4725 in the alignment: "m a m a").
     h.state_mut().playback.seek(0.52);
@@ -146,7 +159,11 @@ fn add_drag_undo_save_reopen() {
     let before_img = h.render().expect("render");
 
     // Add a γ key by double-clicking the γ lane at value ≈ 1.
-    let lane = h.state().timeline.lane_rect(&CurveId::Gamma).expect("γ lane drawn");
+    let lane = h
+        .state()
+        .timeline
+        .lane_rect(&CurveId::Gamma)
+        .expect("γ lane drawn");
     let x = h.state().timeline.x_of(0.52).expect("axis");
     let y_one = lane.bottom() - 3.0 - 0.5 * (lane.height() - 6.0);
     double_click(&mut h, Pos2::new(x, y_one));
@@ -158,17 +175,31 @@ fn add_drag_undo_save_reopen() {
     assert!((f - f.round()).abs() < 1e-6, "snapped: {}", keys[0].t);
 
     // Drag it down to γ ≈ 0.3: the mouth closes most of the way.
-    let k = KeyRef { curve: CurveId::Gamma, index: 0 };
-    let from = h.state().timeline.key_pos(&h.state().doc.project.scene, &k).expect("key drawn");
+    let k = KeyRef {
+        curve: CurveId::Gamma,
+        index: 0,
+    };
+    let from = h
+        .state()
+        .timeline
+        .key_pos(&h.state().doc.project.scene, &k)
+        .expect("key drawn");
     let to = from + Vec2::new(0.0, 0.35 * (lane.height() - 6.0));
     drag(&mut h, from, to);
     let moved = h.state().doc.project.scene.gamma.keys.clone();
     assert_eq!(moved.len(), 1);
-    assert!((moved[0].value - 0.3).abs() < 0.05, "dragged to {:?}", moved[0]);
+    assert!(
+        (moved[0].value - 0.3).abs() < 0.05,
+        "dragged to {:?}",
+        moved[0]
+    );
     assert_eq!(h.state().history.undo_label(), Some("Move 1 key"));
     h.run_steps(2);
     let jaw1 = h.state().weights.get("jawOpen").copied().unwrap_or(0.0);
-    assert!((jaw1 - jaw0 * moved[0].value).abs() < 0.02, "jawOpen {jaw0} → {jaw1}");
+    assert!(
+        (jaw1 - jaw0 * moved[0].value).abs() < 0.02,
+        "jawOpen {jaw0} → {jaw1}"
+    );
     // The face on screen changed around the mouth.
     let after_img = h.render().expect("render");
     let face_rect = egui::Rect::from_min_max(Pos2::new(300.0, 150.0), Pos2::new(700.0, 330.0));
@@ -181,9 +212,14 @@ fn add_drag_undo_save_reopen() {
     assert!(!h.state().doc.is_dirty());
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&fx.project).expect("read")).expect("json");
-    let saved_keys = json["scene"]["gamma"]["keys"].as_array().expect("keys").clone();
+    let saved_keys = json["scene"]["gamma"]["keys"]
+        .as_array()
+        .expect("keys")
+        .clone();
     assert_eq!(saved_keys.len(), 1);
-    assert!((saved_keys[0]["value"].as_f64().expect("value") - f64::from(moved[0].value)).abs() < 1e-6);
+    assert!(
+        (saved_keys[0]["value"].as_f64().expect("value") - f64::from(moved[0].value)).abs() < 1e-6
+    );
 
     // Undo brings the key back to where it was, then removes it.
     h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
@@ -246,12 +282,25 @@ fn snapshot_main_window() {
         app.playback.seek(0.52);
         let scene = &mut app.doc.project.scene;
         for (t, v) in [(0.3, 1.0), (0.9, 1.4), (1.8, 0.7)] {
-            scene.gamma.insert(kuchipaku_morph::Key { t, value: v, interp: kuchipaku_morph::Interp::Smooth });
+            scene.gamma.insert(kuchipaku_morph::Key {
+                t,
+                value: v,
+                interp: kuchipaku_morph::Interp::Smooth,
+            });
         }
         let mut joy = kuchipaku_morph::Curve::constant(0.0);
-        joy.insert(kuchipaku_morph::Key { t: 1.0, value: 0.0, interp: kuchipaku_morph::Interp::Linear });
-        joy.insert(kuchipaku_morph::Key { t: 2.5, value: 0.8, interp: kuchipaku_morph::Interp::Linear });
+        joy.insert(kuchipaku_morph::Key {
+            t: 1.0,
+            value: 0.0,
+            interp: kuchipaku_morph::Interp::Linear,
+        });
+        joy.insert(kuchipaku_morph::Key {
+            t: 2.5,
+            value: 0.8,
+            interp: kuchipaku_morph::Interp::Linear,
+        });
         scene.emotions.insert("joy".into(), joy);
+        app.doc.project.settings.show_spectrogram = true;
     }
     h.run_steps(3);
     h.snapshot("main_window");
@@ -268,7 +317,13 @@ fn snapshot_missing_files_and_help() {
     )
     .expect("write");
     let mut h = harness(&fx, &path);
-    let problems: Vec<_> = h.state().doc.problems.iter().map(|(k, _)| k.label()).collect();
+    let problems: Vec<_> = h
+        .state()
+        .doc
+        .problems
+        .iter()
+        .map(|(k, _)| k.label())
+        .collect();
     assert_eq!(problems, ["audio", "face"]);
     h.run_steps(2);
     h.snapshot("missing_files");
@@ -288,11 +343,26 @@ fn corrupt_and_future_projects_show_a_message_and_stay_untouched() {
     let mut h = harness(&fx, &fx.project);
     h.state_mut().open(&bad);
     h.run_steps(2);
-    assert!(h.state().status().0.contains("not a valid kuchipaku project"), "{:?}", h.state().status());
-    assert!(h.query_all_by_label_contains("not a valid kuchipaku project").count() >= 1, "shown in the UI");
+    assert!(
+        h.state()
+            .status()
+            .0
+            .contains("not a valid kuchipaku project"),
+        "{:?}",
+        h.state().status()
+    );
+    assert!(
+        h.query_all_by_label_contains("not a valid kuchipaku project")
+            .count()
+            >= 1,
+        "shown in the UI"
+    );
     h.state_mut().open(&future);
     h.run_steps(2);
-    assert!(h.query_all_by_label_contains("version 99 is newer").count() >= 1, "shown in the UI");
+    assert!(
+        h.query_all_by_label_contains("version 99 is newer").count() >= 1,
+        "shown in the UI"
+    );
     // The open project is still the good one, and saving it does not touch the others.
     assert_eq!(h.state().doc.path.as_deref(), Some(fx.project.as_path()));
     assert_eq!(std::fs::read_to_string(&future).expect("read"), future_text);
@@ -302,5 +372,10 @@ fn corrupt_and_future_projects_show_a_message_and_stay_untouched() {
     h.state_mut().open(&noise);
     h.run_steps(2);
     let problems = &h.state().doc.problems;
-    assert!(problems.iter().any(|(k, m)| k.label() == "audio" && m.contains("noise.wav")), "{problems:?}");
+    assert!(
+        problems
+            .iter()
+            .any(|(k, m)| k.label() == "audio" && m.contains("noise.wav")),
+        "{problems:?}"
+    );
 }

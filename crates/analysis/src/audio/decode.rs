@@ -73,7 +73,9 @@ impl Decoded {
     pub(super) fn next_block(&mut self, max: usize, path: &Path) -> Result<Option<Vec<f32>>> {
         while self.pending.len() < max && !self.done {
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.decode_packet(path)))
-                .unwrap_or_else(|_| Err(audio_err(path, "malformed audio data (decoder gave up)")))?;
+                .unwrap_or_else(|_| {
+                    Err(audio_err(path, "malformed audio data (decoder gave up)"))
+                })?;
         }
         if self.pending.is_empty() {
             return Ok(None);
