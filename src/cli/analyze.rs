@@ -51,6 +51,13 @@ pub struct Args {
     /// Take Julius timings at face value (no zero-strip repair, no late-bias correction).
     #[arg(long)]
     pub no_julius_fix: bool,
+    /// Also subtract Julius's late bias from its times, in ms (the kit runs about 10 ms late).
+    #[arg(long)]
+    pub julius_bias_ms: Option<f64>,
+    /// A per-character phone → mouth-shape map laid over the built-in one
+    /// (format: assets/phonemap.json).
+    #[arg(long)]
+    pub phone_map: Option<PathBuf>,
     /// Output file (`.json` or `.csv`); with several inputs, a folder.
     #[arg(short = 'o', long = "output")]
     pub output: PathBuf,
@@ -82,10 +89,12 @@ pub fn run(args: Args) -> Result<(), CliError> {
             tier: args.tier.clone(),
             max_error: args.max_error,
             julius_fix: !args.no_julius_fix,
+            julius_bias_ms: args.julius_bias_ms,
+            phone_map: args.phone_map.clone(),
             ..AnalyzeOptions::default()
         };
         if let Some(l) = args.lead_ms {
-            o.timing.lead_ms = l;
+            o.lead_ms = l;
         }
         if let Some(s) = args.shift_ms {
             o.timing.shift_ms = s;

@@ -55,6 +55,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let corpus = shared.join("corpus");
     let args: Vec<String> = std::env::args().skip(1).collect();
     let confusion = args.iter().any(|a| a == "--confusion");
+    // `--fps N` measures at another frame rate (the numbers are at 100).
+    let fps: f64 = args
+        .iter()
+        .position(|a| a == "--fps")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(100.0);
     let mut speakers: Vec<String> = args
         .iter()
         .filter(|a| a.starts_with("spk"))
@@ -74,7 +81,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .collect();
         let cal = Calibration::from_recordings([&p[0], &p[1], &p[2], &p[3], &p[4]])?;
         let mut opts = AcousticOptions {
-            fps: 100.0,
+            fps,
             calibration: Some(cal),
             ..AcousticOptions::default()
         };

@@ -184,6 +184,9 @@ impl AudioReader {
                 },
             }
         } else {
+            if n >= 4 && &magic[0..4] == b"fLaC" {
+                flac_header_sane(&mut open().map_err(io)?).map_err(|m| audio_err(name, m))?;
+            }
             Inner::Other(decode::Decoded::new(open().map_err(io)?, name)?)
         };
         let r = Self {
@@ -260,6 +263,48 @@ fn wav_header_sane(r: &mut Box<dyn MediaSource>) -> std::result::Result<(), Stri
             .map_err(|e| e.to_string())?;
     }
     Err("WAV file has no fmt chunk".into())
+}
+
+/// Walks FLAC metadata blocks and checks every length field of picture blocks against the
+/// block: symphonia 0.5 allocates a picture's claimed size (up to 4 GiB) before reading it.
+fn flac_header_sane(r: &mut Box<dyn MediaSource>) -> std::result::Result<(), String> {
+    let mut magic = [0u8; 4];
+    read_up_to(r, &mut magic).map_err(|e| e.to_string())?;
+    for _ in 0..1024 {
+        let mut h = [0u8; 4];
+        if read_up_to(r, &mut h).map_err(|e| e.to_string())? < 4 {
+            return Err("FLAC metadata is truncated".into());
+        }
+        let last = h[0] & 0x80 != 0;
+        let kind = h[0] & 0x7f;
+        let len = u32::from_be_bytes([0, h[1], h[2], h[3]]) as usize;
+        if kind == 6 {
+            let mut block = vec![0u8; len];
+            if read_up_to(r, &mut block).map_err(|e| e.to_string())? < len {
+                return Err("FLAC picture block is truncated".into());
+            }
+            let be = |o: usize| -> Option<usize> {
+                block.get(o..o + 4).map(|b| u32::from_be_bytes([b[0], b[1], b[2], b[3]]) as usize)
+            };
+            // type, mime length + mime, description length + text, 4 numbers, data length + data.
+            let bad = || "FLAC picture block is malformed".to_string();
+            let mut o = 4;
+            let mime = be(o).ok_or_else(bad)?;
+            o = o.checked_add(4 + mime).ok_or_else(bad)?;
+            let desc = be(o).ok_or_else(bad)?;
+            o = o.checked_add(4 + desc).ok_or_else(bad)?.checked_add(16).ok_or_else(bad)?;
+            let data = be(o).ok_or_else(bad)?;
+            if o.checked_add(4 + data).is_none_or(|end| end > len) {
+                return Err(bad());
+            }
+        } else {
+            r.seek(std::io::SeekFrom::Current(len as i64)).map_err(|e| e.to_string())?;
+        }
+        if last {
+            return Ok(());
+        }
+    }
+    Err("FLAC file has too many metadata blocks".into())
 }
 
 fn read_up_to<R: Read>(r: &mut R, buf: &mut [u8]) -> std::io::Result<usize> {

@@ -17,6 +17,8 @@ pub const WINDOW_S: f64 = 0.025;
 /// only the coarse envelope: on development speakers 8–10 told vowels apart best (12: −8 points,
 /// 16: −12), because finer detail follows the harmonics and coarticulation, not the vowel.
 pub const N_CEPS: usize = 10;
+/// Many narrow mel bands before the cepstral truncation: on development speakers 48 bands beat
+/// 26 by 2–3 points of vowel accuracy (the truncated cepstrum is then a smoother envelope).
 const N_MEL: usize = 48;
 const FFT_LEN: usize = 512;
 const MEL_LO_HZ: f64 = 80.0;

@@ -163,10 +163,6 @@ impl CandidateAnalyser {
         }
     }
 
-    pub fn window_len(&self) -> usize {
-        self.window.len()
-    }
-
     /// Candidates of the frame centred at sample `centre` of `x` (sorted by frequency).
     pub fn candidates(&mut self, x: &[f32], centre: isize, out: &mut Vec<Candidate>) {
         out.clear();
@@ -263,7 +259,6 @@ fn raw_frames(
             candidates.push(Vec::new());
         }
     }
-    let _ = an.window_len();
     Ok(RawFrames {
         candidates,
         loudness_db: loud,

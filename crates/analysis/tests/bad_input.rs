@@ -224,3 +224,10 @@ proptest! {
         }
     }
 }
+
+/// Found by `cargo fuzz run audio`: a FLAC picture block claiming 4 GiB made symphonia allocate it.
+#[test]
+fn flac_with_huge_picture_claim_is_an_error() {
+    let bytes = include_bytes!("data/fuzz_flac_picture_oom.bin");
+    assert!(decode_bytes(bytes, Path::new("fuzz.flac")).is_err());
+}

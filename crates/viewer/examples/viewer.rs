@@ -4,6 +4,10 @@ fn main() -> std::process::ExitCode {
     let mut opts = kuchipaku_viewer::ViewerOptions::default();
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
+        if a == "viewer" && opts.path.is_none() {
+            // Accept `kuchipaku viewer …`-style arguments.
+            continue;
+        }
         if a == "--exit-after" {
             match args.next().and_then(|s| s.parse::<f64>().ok()) {
                 Some(s) if s > 0.0 => opts.exit_after = Some(s),

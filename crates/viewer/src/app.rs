@@ -587,6 +587,8 @@ impl ViewerApp {
     /// (`KUCHIPAKU_VIEWER_SCREENSHOT=file.png`, for the smoke test), and close.
     fn exit_timer(&mut self, ctx: &egui::Context) {
         let Some(e) = &mut self.exit else { return };
+        // A timing run draws continuously, whether or not anything moves.
+        ctx.request_repaint();
         let now = self.clock.now();
         let start = *e.start.get_or_insert(now);
         if e.finishing.is_none() {
@@ -830,7 +832,9 @@ impl ViewerApp {
             )
             .on_hover_text("Playback speed");
             ui.checkbox(&mut s.show_spectrogram, "Spectrogram")
-                .on_hover_text("Show the spectrogram with the formant track (F1-F3) under the waveform");
+                .on_hover_text(
+                    "Show the spectrogram with the formant track (F1-F3) under the waveform",
+                );
             ui.checkbox(&mut s.snap_to_frames, "Snap")
                 .on_hover_text("Snap keys to frames (hold Alt while dragging to override)");
             let changed = before.settings != self.doc.project.settings;

@@ -232,7 +232,11 @@ impl Document {
         let (Some(audio), Some(path)) = (&self.audio, self.project.audio.clone()) else {
             return;
         };
-        let alignment = self.project.alignment.as_deref().filter(|a| a.is_file() && !self.phones.is_empty());
+        let alignment = self
+            .project
+            .alignment
+            .as_deref()
+            .filter(|a| a.is_file() && !self.phones.is_empty());
         let calibration = self.project.calibration.as_deref().filter(|c| c.is_file());
         match source::analyze_pipeline(&path, alignment, calibration, self.project.settings.fps) {
             Ok(t) => {
@@ -240,7 +244,10 @@ impl Document {
                 self.track_origin = Some(TrackOrigin::Pipeline);
             }
             Err(e) => {
-                self.problems.push((InputKind::Audio, format!("analysis: {e}; using a simpler track")));
+                self.problems.push((
+                    InputKind::Audio,
+                    format!("analysis: {e}; using a simpler track"),
+                ));
                 let phones = (!self.phones.is_empty()).then_some(self.phones.as_slice());
                 let (t, o) = source::analyze(audio, phones, self.project.settings.fps);
                 self.track = Some(t);

@@ -47,7 +47,7 @@ impl ExportKind {
             ExportKind::PngFrames => {
                 "One PNG per frame of the face view (a folder; created if needed)."
             }
-            ExportKind::Gltf => "The face with a glTF weights animation.",
+            ExportKind::Gltf => "The face (.glb or .gltf) with one LINEAR weights animation sampled at every frame, after γ, β and ΔM (the morph crate's exporter, as `kuchipaku export`).",
         }
     }
 }
@@ -56,7 +56,6 @@ impl ExportKind {
 pub fn available(kind: ExportKind, gpu: bool) -> std::result::Result<(), String> {
     match kind {
         ExportKind::PngFrames if !gpu => Err("needs the GPU face renderer (wgpu)".into()),
-        ExportKind::Gltf => Err("glTF animation export comes with the morph crate's exporter (not built yet); use `kuchipaku export`".into()),
         _ => Ok(()),
     }
 }
@@ -173,7 +172,16 @@ pub fn run(
             return Ok(format!("Exported {n} frames to {}", path.display()));
         }
         ExportKind::Gltf => {
-            return Err(err(path, available(kind, true).err().unwrap_or_default()));
+            let face = doc.face.as_ref().ok_or_else(|| err(path, "no face loaded"))?;
+            let names = face.target_names().to_vec();
+            let frames: Vec<Vec<f32>> = (0..track.len())
+                .map(|f| {
+                    let w = doc.weights_at(track.time(f));
+                    names.iter().map(|n| w.get(n).copied().unwrap_or(0.0)).collect()
+                })
+                .collect();
+            kuchipaku_morph::write_animated_gltf(&face.path, path, track.fps, &frames, None)
+                .map_err(|e| err(path, e.to_string()))?;
         }
     }
     Ok(format!("Exported {}", path.display()))

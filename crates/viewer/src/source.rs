@@ -45,10 +45,11 @@ pub struct Phone {
 /// Reads a phone alignment with the analysis crate's readers (Julius `.lab`, HTK, TextGrid, MFA,
 /// Rhubarb…, chosen by content).
 pub fn load_alignment(path: &Path) -> Result<Vec<Phone>> {
-    let al = kuchipaku_analysis::align::read_alignment(path, None).map_err(|e| ViewerError::Input {
-        path: path.to_path_buf(),
-        message: strip_path(&e.to_string(), path),
-    })?;
+    let al =
+        kuchipaku_analysis::align::read_alignment(path, None).map_err(|e| ViewerError::Input {
+            path: path.to_path_buf(),
+            message: strip_path(&e.to_string(), path),
+        })?;
     Ok(al
         .segments
         .into_iter()
@@ -115,12 +116,14 @@ pub fn analyze_pipeline(
     fps: f64,
 ) -> Result<Track> {
     let calibration_data = match calibration {
-        Some(c) if c.is_file() => Some(kuchipaku_analysis::calibration::Calibration::load(c).map_err(|e| {
-            ViewerError::Input {
-                path: c.to_path_buf(),
-                message: strip_path(&e.to_string(), c),
-            }
-        })?),
+        Some(c) if c.is_file() => Some(
+            kuchipaku_analysis::calibration::Calibration::load(c).map_err(|e| {
+                ViewerError::Input {
+                    path: c.to_path_buf(),
+                    message: strip_path(&e.to_string(), c),
+                }
+            })?,
+        ),
         _ => None,
     };
     let opts = kuchipaku_analysis::pipeline::AnalyzeOptions {
@@ -308,11 +311,16 @@ mod tests {
 
     fn mapping() -> Mapping {
         let mut m = Mapping::default();
-        m.shapes.insert(
+        m.mouth_shapes.insert(
             "a".into(),
-            vec![("jawOpen".into(), 0.5), ("lipsUp".into(), 0.2)],
+            [("jawOpen".to_string(), 0.5), ("lipsUp".to_string(), 0.2)]
+                .into_iter()
+                .collect(),
         );
-        m.emotions.insert("joy".into(), vec![("smile".into(), 0.8)]);
+        m.emotions.insert(
+            "joy".into(),
+            [("smile".to_string(), 0.8)].into_iter().collect(),
+        );
         m
     }
 
@@ -320,8 +328,10 @@ mod tests {
     fn composition_follows_the_formula() {
         let mut track = Track::zeros(10.0, 10, 1.0);
         track.weights[3][0] = 0.8; // "a" in frame 3
-        let mut scene = Scene::default();
-        scene.gamma = Curve::constant(1.5);
+        let mut scene = Scene {
+            gamma: Curve::constant(1.5),
+            ..Scene::default()
+        };
         let mut joy = Curve::default();
         joy.insert(Key {
             t: 0.0,

@@ -23,7 +23,9 @@ impl Spectrogram {
             return None;
         }
         let rate_f = f64::from(rate);
-        let n = ((rate_f * 0.025) as usize).next_power_of_two().clamp(64, 8192);
+        let n = ((rate_f * 0.025) as usize)
+            .next_power_of_two()
+            .clamp(64, 8192);
         let duration = samples.len() as f64 / rate_f;
         // 5 ms hop, but at most 4096 columns so long files stay a small texture.
         let hop = ((rate_f * 0.005) as usize).max(samples.len() / 4096).max(1);
@@ -40,7 +42,11 @@ impl Spectrogram {
         for c in 0..cols {
             let centre = c * hop;
             for (i, x) in input.iter_mut().enumerate() {
-                let s = (centre + i).checked_sub(n / 2).and_then(|j| samples.get(j)).copied().unwrap_or(0.0);
+                let s = (centre + i)
+                    .checked_sub(n / 2)
+                    .and_then(|j| samples.get(j))
+                    .copied()
+                    .unwrap_or(0.0);
                 *x = s * window[i];
             }
             if fft.process(&mut input, &mut output).is_err() {
@@ -77,13 +83,20 @@ impl Spectrogram {
 
 /// Dark blue → magenta → orange → pale yellow.
 fn heat(v: f32) -> Color32 {
-    let stops = [(0.0, [8, 8, 24]), (0.35, [80, 20, 110]), (0.65, [220, 80, 60]), (1.0, [255, 240, 170])];
+    let stops = [
+        (0.0, [8, 8, 24]),
+        (0.35, [80, 20, 110]),
+        (0.65, [220, 80, 60]),
+        (1.0, [255, 240, 170]),
+    ];
     let mut out = stops[0].1;
     for w in stops.windows(2) {
         let ((a, ca), (b, cb)) = (w[0], w[1]);
         if v >= a && v <= b {
             let u = (v - a) / (b - a);
-            out = std::array::from_fn(|i| (f32::from(ca[i]) + (f32::from(cb[i]) - f32::from(ca[i])) * u) as u8);
+            out = std::array::from_fn(|i| {
+                (f32::from(ca[i]) + (f32::from(cb[i]) - f32::from(ca[i])) * u) as u8
+            });
         }
     }
     Color32::from_rgb(out[0], out[1], out[2])
@@ -96,7 +109,9 @@ mod tests {
     #[test]
     fn a_tone_lights_its_row() {
         let rate = 16_000;
-        let s: Vec<f32> = (0..rate).map(|i| (i as f32 * 1000.0 * std::f32::consts::TAU / rate as f32).sin() * 0.5).collect();
+        let s: Vec<f32> = (0..rate)
+            .map(|i| (i as f32 * 1000.0 * std::f32::consts::TAU / rate as f32).sin() * 0.5)
+            .collect();
         let sp = Spectrogram::new(&s, rate as u32).expect("spectrogram");
         let [w, h] = sp.image.size;
         assert!(w >= 190 && h > 10);
@@ -104,7 +119,10 @@ mod tests {
         let row = |y: usize| sp.image.pixels[y * w + w / 2];
         let lum = |c: Color32| u32::from(c.r()) + u32::from(c.g()) + u32::from(c.b());
         let tone_row = h - 1 - (h as f64 * 1000.0 / MAX_HZ) as usize;
-        assert!(lum(row(tone_row)) > lum(row(h / 10)) + 200, "1 kHz row is bright");
+        assert!(
+            lum(row(tone_row)) > lum(row(h / 10)) + 200,
+            "1 kHz row is bright"
+        );
         assert!(Spectrogram::new(&[], 16_000).is_none());
     }
 }

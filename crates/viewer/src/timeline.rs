@@ -356,10 +356,26 @@ impl Timeline {
             }
             Lane::Spectrogram => {
                 painter.text(hp, Align2::LEFT_TOP, "Spectrogram", font, text);
-                painter.text(hp + Vec2::new(0.0, 16.0), Align2::LEFT_TOP, "0-5 kHz, F1 F2 F3", FontId::proportional(11.0), Color32::from_gray(160));
-                let Some((spec, generation)) = input.spectrogram else { return };
-                if self.spec_texture.as_ref().is_none_or(|(g, _)| *g != generation) {
-                    let tex = ui.ctx().load_texture("kuchipaku-spectrogram", spec.image.clone(), egui::TextureOptions::LINEAR);
+                painter.text(
+                    hp + Vec2::new(0.0, 16.0),
+                    Align2::LEFT_TOP,
+                    "0-5 kHz, F1 F2 F3",
+                    FontId::proportional(11.0),
+                    Color32::from_gray(160),
+                );
+                let Some((spec, generation)) = input.spectrogram else {
+                    return;
+                };
+                if self
+                    .spec_texture
+                    .as_ref()
+                    .is_none_or(|(g, _)| *g != generation)
+                {
+                    let tex = ui.ctx().load_texture(
+                        "kuchipaku-spectrogram",
+                        spec.image.clone(),
+                        egui::TextureOptions::LINEAR,
+                    );
                     self.spec_texture = Some((generation, tex));
                 }
                 if let Some((_, tex)) = &self.spec_texture
@@ -369,11 +385,18 @@ impl Timeline {
                     let b = axis.t(rect.right()).min(spec.duration);
                     if b > a {
                         let r = Rect::from_x_y_ranges(axis.x(a)..=axis.x(b), rect.y_range());
-                        let uv = Rect::from_x_y_ranges((a / spec.duration) as f32..=(b / spec.duration) as f32, 0.0..=1.0);
+                        let uv = Rect::from_x_y_ranges(
+                            (a / spec.duration) as f32..=(b / spec.duration) as f32,
+                            0.0..=1.0,
+                        );
                         clip.image(tex.id(), r, uv, Color32::WHITE);
                     }
                 }
-                let colors = [Color32::from_rgb(255, 60, 60), Color32::from_rgb(255, 170, 40), Color32::from_rgb(250, 250, 120)];
+                let colors = [
+                    Color32::from_rgb(255, 60, 60),
+                    Color32::from_rgb(255, 170, 40),
+                    Color32::from_rgb(250, 250, 120),
+                ];
                 for (t, f) in &spec.formants {
                     let x = axis.x(*t);
                     if x < rect.left() || x > rect.right() {
@@ -381,7 +404,8 @@ impl Timeline {
                     }
                     for (k, hz) in f.iter().enumerate() {
                         if let Some(hz) = hz {
-                            let y = rect.bottom() - (f64::from(*hz) / spectrogram::MAX_HZ) as f32 * rect.height();
+                            let y = rect.bottom()
+                                - (f64::from(*hz) / spectrogram::MAX_HZ) as f32 * rect.height();
                             if y >= rect.top() {
                                 clip.circle_filled(pos2(x, y), 1.3, colors[k]);
                             }
