@@ -4,8 +4,8 @@
 mod analyze;
 mod calibrate;
 mod error;
-mod face;
 mod export;
+mod face;
 mod formants;
 mod julius_prep;
 mod phones;

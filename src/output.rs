@@ -6,7 +6,10 @@ use std::path::{Path, PathBuf};
 
 /// Writes `path` atomically: the bytes go to a hidden file beside it, are flushed to disk, then
 /// renamed over `path`. On error the temporary file is removed and `path` is untouched.
-pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> io::Result<()>) -> io::Result<()> {
+pub fn write_atomic(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+) -> io::Result<()> {
     let tmp = temp_path(path);
     let result = (|| {
         let mut file = io::BufWriter::new(File::create(&tmp)?);
@@ -38,13 +41,13 @@ mod tests {
     fn failed_write_leaves_nothing() {
         let dir = tempfile::tempdir().expect("tempdir");
         let p = dir.path().join("x.csv");
-        let err = write_atomic(&p, &mut |w: &mut dyn Write| {
+        let err = write_atomic(&p, |w: &mut dyn Write| {
             w.write_all(b"partial")?;
             Err(io::Error::other("boom"))
         });
         assert!(err.is_err());
         assert_eq!(fs::read_dir(dir.path()).expect("read dir").count(), 0);
-        write_atomic(&p, &mut |w: &mut dyn Write| w.write_all(b"ok")).expect("write");
+        write_atomic(&p, |w: &mut dyn Write| w.write_all(b"ok")).expect("write");
         assert_eq!(fs::read(&p).expect("read"), b"ok");
     }
 }

@@ -111,8 +111,14 @@ fn analyze_csv_follows_the_frame_rate_and_the_vowels() {
     );
     for (n, r) in rows.iter().enumerate() {
         assert_eq!(r[0] as usize, n);
-        assert!((r[1] - (n as f64 + 0.5) / 100.0).abs() < 1e-6, "frame centre");
-        assert!(r[2..].iter().all(|w| (0.0..=1.0).contains(w)), "weights in 0..1");
+        assert!(
+            (r[1] - (n as f64 + 0.5) / 100.0).abs() < 1e-6,
+            "frame centre"
+        );
+        assert!(
+            r[2..].iter().all(|w| (0.0..=1.0).contains(w)),
+            "weights in 0..1"
+        );
     }
     // Centre 60 % of every vowel: its column is the largest of a..o.
     let (mut right, mut total) = (0, 0);
@@ -196,10 +202,7 @@ fn formants_csv_has_the_documented_columns() {
     assert!(o.status.success(), "{}", stderr(&o));
     let text = std::fs::read_to_string(&out).expect("csv");
     let mut lines = text.lines();
-    assert_eq!(
-        lines.next(),
-        Some("time,f1,f2,f3,b1,b2,b3,loudness_db")
-    );
+    assert_eq!(lines.next(), Some("time,f1,f2,f3,b1,b2,b3,loudness_db"));
     let rows: Vec<&str> = lines.collect();
     assert!((rows.len() as i64 - 390).abs() < 10, "{} rows", rows.len());
     let with_f1 = rows

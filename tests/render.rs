@@ -75,13 +75,22 @@ fn a_vowel_and_a_closure_differ_around_the_mouth() {
     // spk1_s01: あ at 0.715–0.820 s (frame 23 at 30 fps), b closure at 1.080–1.130 s (frame 33).
     let open = render(dir.path(), &t, 23, false);
     let closed = render(dir.path(), &t, 33, false);
-    let lit = open.pixels().filter(|p| p.0.iter().any(|&c| c > 40)).count();
-    assert!(lit > 256 * 256 / 8, "the face is drawn and lit ({lit} bright pixels)");
+    let lit = open
+        .pixels()
+        .filter(|p| p.0.iter().any(|&c| c > 40))
+        .count();
+    assert!(
+        lit > 256 * 256 / 8,
+        "the face is drawn and lit ({lit} bright pixels)"
+    );
     let (x0, y0, x1, y1, n) = diff_box(&open, &closed, 24);
     assert!(n > 100, "the mouths differ visibly ({n} pixels)");
     // Only the lower, central part of the face moves: the mouth and jaw.
     assert!(y0 > 256 / 3, "the change starts below the eyes (y0 = {y0})");
-    assert!(x0 > 256 / 6 && x1 < 256 * 5 / 6, "the change is central ({x0}..{x1})");
+    assert!(
+        x0 > 256 / 6 && x1 < 256 * 5 / 6,
+        "the change is central ({x0}..{x1})"
+    );
     assert!(y1 > y0);
 }
 
@@ -146,5 +155,9 @@ fn a_range_renders_to_a_folder_or_a_contact_sheet() {
         .output()
         .expect("runs"));
     let img = image::open(&sheet).expect("png");
-    assert_eq!((img.width(), img.height()), (128, 96), "3 frames in rows of 2");
+    assert_eq!(
+        (img.width(), img.height()),
+        (128, 96),
+        "3 frames in rows of 2"
+    );
 }

@@ -6,8 +6,10 @@ use std::path::PathBuf;
 
 /// Calibrate a speaker from one recording of each vowel あ い う え お.
 #[derive(Debug, clap::Args)]
-#[command(after_help = "Example:\n  kuchipaku calibrate --a a.wav --i i.wav --u u.wav --e e.wav --o o.wav -o speaker.json\n\n\
-The file is readable JSON: keep it with the speaker's lines and pass it to `analyze --calibration`.")]
+#[command(
+    after_help = "Example:\n  kuchipaku calibrate --a a.wav --i i.wav --u u.wav --e e.wav --o o.wav -o speaker.json\n\n\
+The file is readable JSON: keep it with the speaker's lines and pass it to `analyze --calibration`."
+)]
 pub struct Args {
     /// Recording of あ (a).
     #[arg(long = "a")]

@@ -22,6 +22,12 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let posed = args.face.load()?;
     let weights: Vec<Vec<f32>> = (0..posed.track.len()).map(|n| posed.weights(n)).collect();
     let keys = posed.track.keys.as_ref().map(|k| k.frames.as_slice());
-    write_animated_gltf(&args.face.face, &args.output, posed.track.fps, &weights, keys)?;
+    write_animated_gltf(
+        &args.face.face,
+        &args.output,
+        posed.track.fps,
+        &weights,
+        keys,
+    )?;
     Ok(())
 }

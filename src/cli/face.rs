@@ -45,9 +45,8 @@ impl FaceArgs {
             })?,
         };
         let text = std::fs::read_to_string(&self.track).map_err(CliError::io(&self.track))?;
-        let track = Track::from_json(&text).map_err(|e| {
-            CliError::Usage(format!("{}: {e}", self.track.display()))
-        })?;
+        let track = Track::from_json(&text)
+            .map_err(|e| CliError::Usage(format!("{}: {e}", self.track.display())))?;
         let scene = match &self.project {
             Some(p) => kuchipaku::viewer::project::Project::load(p)?.scene,
             None => Scene::default(),

@@ -8,8 +8,10 @@ use std::path::PathBuf;
 
 /// Track formants F1–F3 with bandwidths and loudness at a fixed step.
 #[derive(Debug, clap::Args)]
-#[command(after_help = "Example:\n  kuchipaku formants assets/sample/spk1_s01.wav --step-ms 10 -o f.csv\n\n\
-Columns: time,f1,f2,f3,b1,b2,b3,loudness_db (Hz, dB); a cell is empty where a frame has no estimate.")]
+#[command(
+    after_help = "Example:\n  kuchipaku formants assets/sample/spk1_s01.wav --step-ms 10 -o f.csv\n\n\
+Columns: time,f1,f2,f3,b1,b2,b3,loudness_db (Hz, dB); a cell is empty where a frame has no estimate."
+)]
 pub struct Args {
     /// The audio file.
     pub audio: PathBuf,
@@ -46,5 +48,6 @@ pub fn run(args: Args) -> Result<(), CliError> {
     }
     let audio = read_audio(&args.audio)?;
     let frames = analyze_formants(&audio, &opts)?;
-    write_atomic(&args.output, |w| write_formants_csv(&frames, w)).map_err(CliError::io(&args.output))
+    write_atomic(&args.output, |w| write_formants_csv(&frames, w))
+        .map_err(CliError::io(&args.output))
 }

@@ -6,10 +6,12 @@ use std::path::PathBuf;
 
 /// Prepare audio and transcript for the Julius segmentation-kit.
 #[derive(Debug, clap::Args)]
-#[command(after_help = "Example:\n  kuchipaku julius-prep line.wav line.txt -o julius_in/\n\n\
+#[command(
+    after_help = "Example:\n  kuchipaku julius-prep line.wav line.txt -o julius_in/\n\n\
 Writes a WAV whose exact-zero runs are dithered by ±1 LSB (Julius deletes runs of ≥ 16 zero samples\n\
 and shifts every later time) and a transcript split into lines of at most 255 phones (Julius silently\n\
-cuts longer lines).")]
+cuts longer lines)."
+)]
 pub struct Args {
     /// The audio file.
     pub audio: PathBuf,

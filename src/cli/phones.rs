@@ -6,10 +6,12 @@ use std::path::PathBuf;
 
 /// Print the segments an alignment file holds, or convert it to another format.
 #[derive(Debug, clap::Args)]
-#[command(after_help = "Examples:\n  kuchipaku phones assets/sample/spk1_s01.julius.lab\n  \
+#[command(
+    after_help = "Examples:\n  kuchipaku phones assets/sample/spk1_s01.julius.lab\n  \
 kuchipaku phones aligned.TextGrid --tier phones -o aligned.lab\n\n\
 Reads Julius segmentation-kit .lab and -palign logs, HTK labels and MLF, Praat TextGrid (long, short,\n\
-UTF-16) and Rhubarb TSV/JSON, chosen by content. Prints `start end phone` in seconds.")]
+UTF-16) and Rhubarb TSV/JSON, chosen by content. Prints `start end phone` in seconds."
+)]
 pub struct Args {
     /// The alignment file.
     pub alignment: PathBuf,

@@ -106,7 +106,11 @@ fn contact_sheet(images: &[image::RgbaImage], columns: u32) -> image::RgbaImage 
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), CliError> {
-    let bad = || CliError::Usage(format!("--size {s}: expected WxH, e.g. 512x512 (16 to 8192)"));
+    let bad = || {
+        CliError::Usage(format!(
+            "--size {s}: expected WxH, e.g. 512x512 (16 to 8192)"
+        ))
+    };
     let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
     let w: u32 = w.trim().parse().map_err(|_| bad())?;
     let h: u32 = h.trim().parse().map_err(|_| bad())?;
@@ -117,7 +121,11 @@ fn parse_size(s: &str) -> Result<(u32, u32), CliError> {
 }
 
 fn parse_range(s: &str) -> Result<std::ops::Range<usize>, CliError> {
-    let bad = || CliError::Usage(format!("--frames {s}: expected A..B with A < B, e.g. 0..90"));
+    let bad = || {
+        CliError::Usage(format!(
+            "--frames {s}: expected A..B with A < B, e.g. 0..90"
+        ))
+    };
     let (a, b) = s.split_once("..").ok_or_else(bad)?;
     let a: usize = a.trim().parse().map_err(|_| bad())?;
     let b: usize = b.trim().parse().map_err(|_| bad())?;

@@ -6,8 +6,10 @@ use std::path::PathBuf;
 
 /// Open the viewer on a project or an audio file (default: the bundled sample).
 #[derive(Debug, clap::Args)]
-#[command(after_help = "Examples:\n  cargo run --release viewer\n  kuchipaku viewer line.kuchipaku.json\n  \
-kuchipaku viewer line.wav")]
+#[command(
+    after_help = "Examples:\n  cargo run --release viewer\n  kuchipaku viewer line.kuchipaku.json\n  \
+kuchipaku viewer line.wav"
+)]
 pub struct Args {
     /// A project (.json) or an audio file.
     pub path: Option<PathBuf>,

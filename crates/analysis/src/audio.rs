@@ -178,16 +178,24 @@ impl AudioReader {
                 Ok(w) => Inner::Wav(w),
                 // hound rejects some valid WAVs (64-bit float, odd extensible headers):
                 // symphonia reads those; report hound's reason if neither can.
-                Err(hound_msg) => match decode::Decoded::new(open().map_err(io)?, name) {
-                    Ok(d) => Inner::Other(d),
-                    Err(_) => return Err(audio_err(name, hound_msg)),
-                },
+                Err(hound_msg) => {
+                    match decode::Decoded::new(open().map_err(io)?, name, decode::Container::Wav) {
+                        Ok(d) => Inner::Other(d),
+                        Err(_) => return Err(audio_err(name, hound_msg)),
+                    }
+                }
             }
         } else {
-            if n >= 4 && &magic[0..4] == b"fLaC" {
+            let flac = n >= 4 && &magic[0..4] == b"fLaC";
+            if flac {
                 flac_header_sane(&mut open().map_err(io)?).map_err(|m| audio_err(name, m))?;
             }
-            Inner::Other(decode::Decoded::new(open().map_err(io)?, name)?)
+            let kind = if flac {
+                decode::Container::Flac
+            } else {
+                decode::Container::Other
+            };
+            Inner::Other(decode::Decoded::new(open().map_err(io)?, name, kind)?)
         };
         let r = Self {
             inner,
@@ -284,7 +292,9 @@ fn flac_header_sane(r: &mut Box<dyn MediaSource>) -> std::result::Result<(), Str
                 return Err("FLAC picture block is truncated".into());
             }
             let be = |o: usize| -> Option<usize> {
-                block.get(o..o + 4).map(|b| u32::from_be_bytes([b[0], b[1], b[2], b[3]]) as usize)
+                block
+                    .get(o..o + 4)
+                    .map(|b| u32::from_be_bytes([b[0], b[1], b[2], b[3]]) as usize)
             };
             // type, mime length + mime, description length + text, 4 numbers, data length + data.
             let bad = || "FLAC picture block is malformed".to_string();
@@ -292,13 +302,18 @@ fn flac_header_sane(r: &mut Box<dyn MediaSource>) -> std::result::Result<(), Str
             let mime = be(o).ok_or_else(bad)?;
             o = o.checked_add(4 + mime).ok_or_else(bad)?;
             let desc = be(o).ok_or_else(bad)?;
-            o = o.checked_add(4 + desc).ok_or_else(bad)?.checked_add(16).ok_or_else(bad)?;
+            o = o
+                .checked_add(4 + desc)
+                .ok_or_else(bad)?
+                .checked_add(16)
+                .ok_or_else(bad)?;
             let data = be(o).ok_or_else(bad)?;
             if o.checked_add(4 + data).is_none_or(|end| end > len) {
                 return Err(bad());
             }
         } else {
-            r.seek(std::io::SeekFrom::Current(len as i64)).map_err(|e| e.to_string())?;
+            r.seek(std::io::SeekFrom::Current(len as i64))
+                .map_err(|e| e.to_string())?;
         }
         if last {
             return Ok(());

@@ -5,6 +5,7 @@
 //! asset pipeline or at run time.
 
 pub mod acoustic;
+pub mod align;
 pub mod audio;
 pub mod calibration;
 pub mod closure;
@@ -12,18 +13,19 @@ mod error;
 pub mod features;
 pub mod formant;
 pub mod frame;
+pub mod julius;
+pub mod keyframes;
 pub mod lpc;
+pub mod phones;
+pub mod pipeline;
 pub mod roots;
 pub mod stream;
+pub mod timing;
 pub mod track;
 pub mod tracker;
 pub mod vowel;
-pub mod align;
-pub mod phones;
-pub mod timing;
-pub mod julius;
-pub mod keyframes;
-pub mod pipeline;
 
 pub use error::{Error, Result};
-pub use track::{CLOSED, Keyframes, ShapeKeys, Track, TrackError, TrackSource, VOWELS, default_shapes};
+pub use track::{
+    CLOSED, Keyframes, ShapeKeys, Track, TrackError, TrackSource, VOWELS, default_shapes,
+};

@@ -158,7 +158,10 @@ impl Track {
             return Err(TrackError::Version(t.version));
         }
         if !(t.fps.is_finite() && t.fps > 0.0) {
-            return Err(TrackError::Invalid(format!("fps {} is not positive", t.fps)));
+            return Err(TrackError::Invalid(format!(
+                "fps {} is not positive",
+                t.fps
+            )));
         }
         if let Some((n, row)) = t
             .weights
@@ -173,7 +176,9 @@ impl Track {
             )));
         }
         if t.weights.iter().flatten().any(|v| !v.is_finite()) {
-            return Err(TrackError::Invalid("a weight is not a finite number".into()));
+            return Err(TrackError::Invalid(
+                "a weight is not a finite number".into(),
+            ));
         }
         Ok(t)
     }
@@ -203,7 +208,10 @@ mod tests {
         let text = String::from_utf8(out).expect("utf8");
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines[0], "frame,time,a,i,u,e,o,m_b_p");
-        assert_eq!(lines[2], "1,0.015000,0.5000,0.0000,0.0000,0.0000,0.0000,0.0000");
+        assert_eq!(
+            lines[2],
+            "1,0.015000,0.5000,0.0000,0.0000,0.0000,0.0000,0.0000"
+        );
         assert_eq!(lines.len(), 4);
     }
 
@@ -213,7 +221,10 @@ mod tests {
         let back = Track::from_json(&t.to_json()).expect("round trip");
         assert_eq!(back, t);
         let bad = t.to_json().replace("\"version\": 1", "\"version\": 99");
-        assert!(matches!(Track::from_json(&bad), Err(TrackError::Version(99))));
+        assert!(matches!(
+            Track::from_json(&bad),
+            Err(TrackError::Version(99))
+        ));
         assert!(Track::from_json("{").is_err());
     }
 }

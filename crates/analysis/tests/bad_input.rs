@@ -231,3 +231,44 @@ fn flac_with_huge_picture_claim_is_an_error() {
     let bytes = include_bytes!("data/fuzz_flac_picture_oom.bin");
     assert!(decode_bytes(bytes, Path::new("fuzz.flac")).is_err());
 }
+
+/// Found by the fuzzer too: the same FLAC picture claim behind a RIFF-looking prefix (symphonia's
+/// probe finds a `fLaC` marker anywhere).
+#[test]
+fn flac_marker_inside_other_bytes_is_an_error() {
+    let bytes = include_bytes!("data/fuzz_flac_marker_oom.bin");
+    assert!(decode_bytes(bytes, Path::new("fuzz.wav")).is_err());
+    assert!(decode_bytes(bytes, Path::new("fuzz.bin")).is_err());
+    // A RIFF header with a sample rate of 0 behind a prefix: symphonia's WAV reader panics on it.
+    let bytes = include_bytes!("data/fuzz_riff_marker_panic.bin");
+    assert!(decode_bytes(bytes, Path::new("fuzz.wav")).is_err());
+}
+
+/// 64-bit float WAV (hound cannot read it; symphonia does).
+#[test]
+fn float64_wav_decodes() {
+    let x: Vec<f64> = (0..800).map(|i| 0.25 * (i as f64 * 0.1).sin()).collect();
+    let data: Vec<u8> = x.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let mut b = Vec::new();
+    b.extend_from_slice(b"RIFF");
+    b.extend_from_slice(&(36 + data.len() as u32).to_le_bytes());
+    b.extend_from_slice(b"WAVEfmt ");
+    b.extend_from_slice(&16u32.to_le_bytes());
+    b.extend_from_slice(&3u16.to_le_bytes()); // IEEE float
+    b.extend_from_slice(&1u16.to_le_bytes());
+    b.extend_from_slice(&16000u32.to_le_bytes());
+    b.extend_from_slice(&(16000u32 * 8).to_le_bytes());
+    b.extend_from_slice(&8u16.to_le_bytes());
+    b.extend_from_slice(&64u16.to_le_bytes());
+    b.extend_from_slice(b"data");
+    b.extend_from_slice(&(data.len() as u32).to_le_bytes());
+    b.extend_from_slice(&data);
+    let a = decode_bytes(&b, Path::new("f64.wav")).expect("f64 wav");
+    assert_eq!(a.samples.len(), x.len());
+    assert!(
+        a.samples
+            .iter()
+            .zip(&x)
+            .all(|(g, w)| (f64::from(*g) - w).abs() < 1e-6)
+    );
+}

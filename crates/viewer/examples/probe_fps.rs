@@ -1,4 +1,7 @@
-//! Baseline: an almost empty eframe window, to compare the viewer's fps with (not shipped).
+//! Baseline for the viewer's fps: an almost empty 1280×720 eframe window on the same machine
+//! (`xvfb-run -a -s '-screen 0 1280x720x24' target/release/examples/probe_fps`). On lavapipe most
+//! of a frame is the fixed cost of drawing and presenting the window, so compare the viewer's
+//! `--exit-after` figure with this one taken in the same minute.
 fn main() {
     let start = std::time::Instant::now();
     let mut frames = 0u64;
@@ -6,7 +9,6 @@ fn main() {
         "probe",
         eframe::NativeOptions {
             viewport: egui::ViewportBuilder::default().with_inner_size([1280.0, 720.0]),
-            dithering: std::env::var("DITHER").is_ok(),
             ..Default::default()
         },
         move |ui, _f| {

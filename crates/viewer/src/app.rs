@@ -920,7 +920,11 @@ impl ViewerApp {
             TimelineInput {
                 scene: &mut self.doc.project.scene,
                 track: self.doc.track.as_ref(),
-                waveform: self.doc.waveform.as_ref(),
+                waveform: self
+                    .doc
+                    .waveform
+                    .as_ref()
+                    .map(|w| (w, self.doc.audio_generation)),
                 spectrogram: self
                     .doc
                     .spectrogram

@@ -47,7 +47,9 @@ impl ExportKind {
             ExportKind::PngFrames => {
                 "One PNG per frame of the face view (a folder; created if needed)."
             }
-            ExportKind::Gltf => "The face (.glb or .gltf) with one LINEAR weights animation sampled at every frame, after γ, β and ΔM (the morph crate's exporter, as `kuchipaku export`).",
+            ExportKind::Gltf => {
+                "The face (.glb or .gltf) with one LINEAR weights animation sampled at every frame, after γ, β and ΔM (the morph crate's exporter, as `kuchipaku export`)."
+            }
         }
     }
 }
@@ -172,12 +174,18 @@ pub fn run(
             return Ok(format!("Exported {n} frames to {}", path.display()));
         }
         ExportKind::Gltf => {
-            let face = doc.face.as_ref().ok_or_else(|| err(path, "no face loaded"))?;
+            let face = doc
+                .face
+                .as_ref()
+                .ok_or_else(|| err(path, "no face loaded"))?;
             let names = face.target_names().to_vec();
             let frames: Vec<Vec<f32>> = (0..track.len())
                 .map(|f| {
                     let w = doc.weights_at(track.time(f));
-                    names.iter().map(|n| w.get(n).copied().unwrap_or(0.0)).collect()
+                    names
+                        .iter()
+                        .map(|n| w.get(n).copied().unwrap_or(0.0))
+                        .collect()
                 })
                 .collect();
             kuchipaku_morph::write_animated_gltf(&face.path, path, track.fps, &frames, None)

@@ -33,7 +33,8 @@ pub const SHAPE_COLORS: [Color32; 6] = [
 pub struct TimelineInput<'a> {
     pub scene: &'a mut Scene,
     pub track: Option<&'a Track>,
-    pub waveform: Option<&'a Waveform>,
+    /// The waveform with the audio's generation (for the texture cache).
+    pub waveform: Option<(&'a Waveform, u64)>,
     /// The spectrogram lane, when shown, with the audio's generation (for the texture cache).
     pub spectrogram: Option<(&'a Spectrogram, u64)>,
     pub phones: &'a [Phone],
@@ -71,6 +72,7 @@ pub struct Timeline {
     fitted_to: f64,
     last_axis: Option<Axis>,
     spec_texture: Option<(u64, egui::TextureHandle)>,
+    wave_texture: Option<(u64, egui::TextureHandle)>,
     /// Where each curve lane was drawn last frame (for tests and tools driving the UI).
     pub curve_rects: Vec<(CurveId, Rect)>,
 }
@@ -86,6 +88,7 @@ impl Default for Timeline {
             fitted_to: -1.0,
             last_axis: None,
             spec_texture: None,
+            wave_texture: None,
             curve_rects: Vec::new(),
         }
     }
@@ -333,16 +336,30 @@ impl Timeline {
         match lane {
             Lane::Wave => {
                 painter.text(hp, Align2::LEFT_TOP, "Audio", font, text);
-                if let Some(w) = input.waveform {
-                    let mid = rect.center().y;
-                    let half = rect.height() * 0.48;
-                    let color = Color32::from_rgb(110, 190, 150);
-                    let mut x = rect.left();
-                    while x < rect.right() {
-                        let (lo, hi) = w.range(axis.t(x), axis.t(x + 1.0));
-                        let (a, b) = (mid - hi * half, mid - lo * half);
-                        clip.vline(x, a..=b.max(a + 0.5), Stroke::new(1.0, color));
-                        x += 1.0;
+                if let Some((w, generation)) = input.waveform {
+                    if self
+                        .wave_texture
+                        .as_ref()
+                        .is_none_or(|(g, _)| *g != generation)
+                    {
+                        let img = w.image(128, Color32::from_rgb(110, 190, 150));
+                        let img = fit_texture(img, ui.ctx().input(|i| i.max_texture_side));
+                        let tex = ui.ctx().load_texture(
+                            "kuchipaku-waveform",
+                            img,
+                            egui::TextureOptions::LINEAR,
+                        );
+                        self.wave_texture = Some((generation, tex));
+                    }
+                    let d = w.duration();
+                    let a = axis.t(rect.left()).max(0.0);
+                    let b = axis.t(rect.right()).min(d);
+                    if let Some((_, tex)) = &self.wave_texture
+                        && b > a
+                    {
+                        let r = Rect::from_x_y_ranges(axis.x(a)..=axis.x(b), rect.y_range());
+                        let uv = Rect::from_x_y_ranges((a / d) as f32..=(b / d) as f32, 0.0..=1.0);
+                        clip.image(tex.id(), r, uv, Color32::WHITE);
                     }
                 } else {
                     clip.text(
@@ -371,9 +388,11 @@ impl Timeline {
                     .as_ref()
                     .is_none_or(|(g, _)| *g != generation)
                 {
+                    let img =
+                        fit_texture(spec.image.clone(), ui.ctx().input(|i| i.max_texture_side));
                     let tex = ui.ctx().load_texture(
                         "kuchipaku-spectrogram",
-                        spec.image.clone(),
+                        img,
                         egui::TextureOptions::LINEAR,
                     );
                     self.spec_texture = Some((generation, tex));
@@ -769,6 +788,25 @@ enum Lane {
     Curve(CurveId),
 }
 
+/// Shrinks an image to the renderer's largest texture side (egui refuses bigger ones), picking
+/// columns and rows evenly: these images are only ever drawn smaller than they are.
+pub fn fit_texture(img: egui::ColorImage, max_side: usize) -> egui::ColorImage {
+    let [w, h] = img.size;
+    let max_side = max_side.max(1);
+    if w <= max_side && h <= max_side {
+        return img;
+    }
+    let (nw, nh) = (w.min(max_side), h.min(max_side));
+    let mut pixels = Vec::with_capacity(nw * nh);
+    for y in 0..nh {
+        let sy = y * h / nh;
+        for x in 0..nw {
+            pixels.push(img.pixels[sy * w + x * w / nw]);
+        }
+    }
+    egui::ColorImage::new([nw, nh], pixels)
+}
+
 fn phone_color(label: &str) -> Color32 {
     let base = label.trim_end_matches(':').to_ascii_lowercase();
     match base.as_str() {
@@ -822,5 +860,20 @@ fn draw_ruler(ui: &Ui, rect: Rect, axis: Axis, fps: f64) {
             );
             f += 1.0;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn textures_fit_the_renderer() {
+        let img = egui::ColorImage::new([5000, 10], vec![Color32::RED; 50_000]);
+        let fitted = fit_texture(img, 2048);
+        assert_eq!(fitted.size, [2048, 10]);
+        assert_eq!(fitted.pixels.len(), 2048 * 10);
+        let small = egui::ColorImage::new([3, 3], vec![Color32::RED; 9]);
+        assert_eq!(fit_texture(small, 2048).size, [3, 3]);
     }
 }

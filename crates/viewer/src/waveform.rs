@@ -27,6 +27,36 @@ impl Waveform {
         }
     }
 
+    /// Length in seconds.
+    pub fn duration(&self) -> f64 {
+        if self.rate <= 0.0 {
+            return 0.0;
+        }
+        (self.mins.len() * BUCKET) as f64 / self.rate
+    }
+
+    /// The whole waveform as an image `height` pixels tall, about one column per millisecond
+    /// (at most 8192): drawn as one textured rectangle, it costs the renderer far less than a
+    /// line per pixel column.
+    pub fn image(&self, height: usize, color: egui::Color32) -> egui::ColorImage {
+        let d = self.duration();
+        let w = ((d * 1000.0) as usize).clamp(1, 8192);
+        let h = height.max(2);
+        let mut pixels = vec![egui::Color32::TRANSPARENT; w * h];
+        let half = (h as f32 - 1.0) * 0.5;
+        for x in 0..w {
+            let t0 = d * x as f64 / w as f64;
+            let t1 = d * (x + 1) as f64 / w as f64;
+            let (lo, hi) = self.range(t0, t1);
+            let y0 = ((half - hi.clamp(-1.0, 1.0) * half).floor().max(0.0) as usize).min(h - 1);
+            let y1 = ((half - lo.clamp(-1.0, 1.0) * half).ceil().max(0.0) as usize).min(h - 1);
+            for y in y0..=y1.max(y0) {
+                pixels[y * w + x] = color;
+            }
+        }
+        egui::ColorImage::new([w, h], pixels)
+    }
+
     /// Min and max of the audio between two times (0, 0 where there is none).
     pub fn range(&self, t0: f64, t1: f64) -> (f32, f32) {
         if self.rate <= 0.0 || self.mins.is_empty() {

@@ -384,7 +384,10 @@ fn corrupt_and_future_projects_show_a_message_and_stay_untouched() {
 fn exports_track_weights_gltf_and_png_frames() {
     use kuchipaku_viewer::export::{self, ExportKind};
     let fx = fixture(true);
-    let rs = create_render_state(default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
+    let rs = create_render_state(
+        default_wgpu_setup(),
+        egui_wgpu::RendererOptions::PREDICTABLE,
+    );
     let mut app = ViewerApp::new(config(&fx, &fx.project), Some(&rs));
     app.doc.project.scene.gamma = kuchipaku_morph::Curve::constant(0.5);
     let out = fx.dir.path().join("out");
@@ -394,7 +397,8 @@ fn exports_track_weights_gltf_and_png_frames() {
 
     let json = out.join("t.json");
     export::run(ExportKind::TrackJson, &app.doc, &json, Some(&rs), cam).expect("track json");
-    let back = kuchipaku_analysis::Track::from_json(&std::fs::read_to_string(&json).expect("read")).expect("parse");
+    let back = kuchipaku_analysis::Track::from_json(&std::fs::read_to_string(&json).expect("read"))
+        .expect("parse");
     assert_eq!(back.len(), frames);
 
     let csv = out.join("w.csv");
@@ -402,15 +406,26 @@ fn exports_track_weights_gltf_and_png_frames() {
     let text = std::fs::read_to_string(&csv).expect("read");
     let header: Vec<&str> = text.lines().next().expect("header").split(',').collect();
     assert_eq!(&header[..2], ["frame", "time"]);
-    assert_eq!(header.len(), 2 + app.doc.face.as_ref().expect("face").target_names().len());
+    assert_eq!(
+        header.len(),
+        2 + app.doc.face.as_ref().expect("face").target_names().len()
+    );
     assert_eq!(text.lines().count(), frames + 1);
     // γ = 0.5 halves the analysed jaw at the frame of the playhead's あ.
-    let jaw_col = header.iter().position(|h| *h == "jawOpen").expect("jawOpen column");
+    let jaw_col = header
+        .iter()
+        .position(|h| *h == "jawOpen")
+        .expect("jawOpen column");
     let n = app.doc.track.as_ref().expect("track").frame_at(0.52);
     let row: Vec<&str> = text.lines().nth(n + 1).expect("row").split(',').collect();
     let jaw: f32 = row[jaw_col].parse().expect("number");
-    let expected = app.doc.weights_at(app.doc.track.as_ref().expect("track").time(n))["jawOpen"];
-    assert!((jaw - expected).abs() < 1e-3 && jaw > 0.0, "{jaw} vs {expected}");
+    let expected = app
+        .doc
+        .weights_at(app.doc.track.as_ref().expect("track").time(n))["jawOpen"];
+    assert!(
+        (jaw - expected).abs() < 1e-3 && jaw > 0.0,
+        "{jaw} vs {expected}"
+    );
 
     let glb = out.join("face.glb");
     export::run(ExportKind::Gltf, &app.doc, &glb, Some(&rs), cam).expect("gltf");
@@ -421,9 +436,15 @@ fn exports_track_weights_gltf_and_png_frames() {
     app.doc.track.as_mut().expect("track").weights.truncate(3);
     let dir = out.join("frames");
     export::run(ExportKind::PngFrames, &app.doc, &dir, Some(&rs), cam).expect("png frames");
-    let img = image::open(dir.join("frame_00002.png")).expect("png").to_rgba8();
+    let img = image::open(dir.join("frame_00002.png"))
+        .expect("png")
+        .to_rgba8();
     assert_eq!(img.dimensions(), (512, 512));
     let distinct: std::collections::BTreeSet<[u8; 4]> = img.pixels().map(|p| p.0).collect();
-    assert!(distinct.len() > 50, "the face is drawn ({} colours)", distinct.len());
+    assert!(
+        distinct.len() > 50,
+        "the face is drawn ({} colours)",
+        distinct.len()
+    );
     assert!(!dir.join("frame_00003.png").exists());
 }

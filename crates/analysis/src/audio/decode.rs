@@ -4,13 +4,49 @@ use super::{MediaSource, audio_err, downmix_into};
 use crate::Result;
 use std::collections::VecDeque;
 use std::path::Path;
+use std::sync::OnceLock;
 use symphonia::core::audio::SampleBuffer;
 use symphonia::core::codecs::{CODEC_TYPE_NULL, Decoder, DecoderOptions};
 use symphonia::core::errors::Error as SymError;
 use symphonia::core::formats::{FormatOptions, FormatReader};
 use symphonia::core::io::{MediaSourceStream, ReadOnlySource};
 use symphonia::core::meta::MetadataOptions;
-use symphonia::core::probe::Hint;
+use symphonia::core::probe::{Hint, Probe};
+use symphonia::default::formats::{FlacReader, MpaReader, OggReader, WavReader};
+
+/// Which container the caller has already recognised (and checked) at offset 0.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Container {
+    /// `RIFF….WAVE` whose `fmt ` chunk was checked.
+    Wav,
+    /// `fLaC` whose metadata block sizes were checked.
+    Flac,
+    /// Anything else: MP3 or Ogg.
+    Other,
+}
+
+/// A probe per container. symphonia 0.5's probe looks for format markers *anywhere* in the
+/// stream, and its WAV and FLAC readers panic or allocate gigabytes on some headers (a rate of 0,
+/// a picture block claiming 4 GiB). So WAV and FLAC are only probed for files that start with
+/// their marker and passed our header checks; other files are probed for MP3 and Ogg only.
+fn probe(kind: Container) -> &'static Probe {
+    static WAV: OnceLock<Probe> = OnceLock::new();
+    static FLAC: OnceLock<Probe> = OnceLock::new();
+    static OTHER: OnceLock<Probe> = OnceLock::new();
+    let (cell, init): (&OnceLock<Probe>, fn(&mut Probe)) = match kind {
+        Container::Wav => (&WAV, |p| p.register_all::<WavReader>()),
+        Container::Flac => (&FLAC, |p| p.register_all::<FlacReader>()),
+        Container::Other => (&OTHER, |p| {
+            p.register_all::<MpaReader>();
+            p.register_all::<OggReader>();
+        }),
+    };
+    cell.get_or_init(|| {
+        let mut p = Probe::default();
+        init(&mut p);
+        p
+    })
+}
 
 pub(super) struct Decoded {
     format: Box<dyn FormatReader>,
@@ -23,20 +59,22 @@ pub(super) struct Decoded {
 }
 
 impl Decoded {
-    pub(super) fn new(source: Box<dyn MediaSource>, name: &Path) -> Result<Self> {
+    pub(super) fn new(source: Box<dyn MediaSource>, name: &Path, kind: Container) -> Result<Self> {
         // A last line of defence: symphonia asserts on some malformed inputs instead of
         // returning an error; a bad file must never bring the program down.
-        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| Self::open(source, name)))
-            .unwrap_or_else(|_| Err(audio_err(name, "malformed audio file (decoder gave up)")))
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            Self::open(source, name, kind)
+        }))
+        .unwrap_or_else(|_| Err(audio_err(name, "malformed audio file (decoder gave up)")))
     }
 
-    fn open(source: Box<dyn MediaSource>, name: &Path) -> Result<Self> {
+    fn open(source: Box<dyn MediaSource>, name: &Path, kind: Container) -> Result<Self> {
         let mss = MediaSourceStream::new(Box::new(ReadOnlySource::new(source)), Default::default());
         let mut hint = Hint::new();
         if let Some(ext) = name.extension().and_then(|e| e.to_str()) {
             hint.with_extension(ext);
         }
-        let probed = symphonia::default::get_probe()
+        let probed = probe(kind)
             .format(
                 &hint,
                 mss,
