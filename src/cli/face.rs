@@ -61,6 +61,17 @@ impl FaceArgs {
 }
 
 impl Posed {
+    /// Bounds of the part of the face the mouth shapes move.
+    pub fn mouth_bounds(&self) -> Option<kuchipaku::morph::Bounds> {
+        let targets: Vec<usize> = self
+            .character
+            .mouth_targets()
+            .into_iter()
+            .filter_map(|name| self.face.target_index(name))
+            .collect();
+        self.face.target_bounds(&targets, 0.2)
+    }
+
     /// Morph-target weights for track frame `n`.
     pub fn weights(&self, n: usize) -> Vec<f32> {
         let alpha = self.track.weights.get(n).map(Vec::as_slice).unwrap_or(&[]);

@@ -2,6 +2,7 @@
 
 use super::CliError;
 use super::face::FaceArgs;
+use kuchipaku::morph::Camera;
 use kuchipaku::morph::render::{RenderOptions, render_frames};
 use kuchipaku::output::write_atomic;
 use std::path::PathBuf;
@@ -33,6 +34,12 @@ pub struct Args {
     /// Image size `WxH`.
     #[arg(long, default_value = "512x512")]
     pub size: String,
+    /// Camera zoom (1 frames the whole face; 3 is a close-up).
+    #[arg(long, default_value_t = 1.0)]
+    pub zoom: f32,
+    /// What the camera centres on.
+    #[arg(long, value_parser = ["face", "mouth"], default_value = "face")]
+    pub focus: String,
     /// Blend on the CPU reference path instead of the GPU compute shader.
     #[arg(long)]
     pub cpu: bool,
@@ -57,11 +64,22 @@ pub fn run(args: Args) -> Result<(), CliError> {
         )));
     }
     let weights: Vec<Vec<f32>> = frames.iter().map(|&n| posed.weights(n)).collect();
+    if !(args.zoom.is_finite() && (0.1..=50.0).contains(&args.zoom)) {
+        return Err(CliError::Usage(format!(
+            "--zoom {} is out of range (0.1 to 50)",
+            args.zoom
+        )));
+    }
+    let camera = (args.focus == "mouth")
+        .then(|| posed.mouth_bounds())
+        .flatten()
+        .map(|mouth| Camera::front_at(&posed.face.bounds, mouth.center(), args.zoom));
     let opts = RenderOptions {
         width: w,
         height: h,
         use_cpu: args.cpu,
-        ..RenderOptions::default()
+        zoom: args.zoom,
+        camera,
     };
     let images = render_frames(&posed.face, &weights, &opts)?;
     if args.frame.is_some() {

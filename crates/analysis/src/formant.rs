@@ -234,44 +234,39 @@ pub(crate) fn loudness_db(x: &[f32], centre: isize, len: usize) -> f32 {
     (10.0 * ms.max(1e-12).log10()).max(-120.0) as f32
 }
 
-fn raw_frames(
-    audio: &Audio,
-    opts: &FormantOptions,
-    ceiling: f64,
-    every: usize,
-) -> Result<RawFrames> {
+fn raw_frames(audio: &Audio, opts: &FormantOptions, ceiling: f64) -> Result<RawFrames> {
     let fs_out = (2.0 * ceiling).round() as u32;
     let x = audio.resampled(fs_out)?;
     let fs = f64::from(fs_out);
     let n = frame_count(audio.duration_s(), opts.step_s);
     let mut an = CandidateAnalyser::new(fs, opts);
     let eff = ((opts.window_s * fs).round() as usize).max(1);
-    let mut candidates = Vec::with_capacity(n);
-    let mut loud = Vec::with_capacity(n);
-    let mut cands = Vec::new();
-    for i in 0..n {
-        let c = (frame_centre(i, opts.step_s) * fs).round() as isize;
-        loud.push(loudness_db(&x.samples, c, eff));
-        if i % every == 0 {
-            an.candidates(&x.samples, c, &mut cands);
-            candidates.push(cands.clone());
-        } else {
-            candidates.push(Vec::new());
-        }
-    }
+    let centre = |i: usize| (frame_centre(i, opts.step_s) * fs).round() as isize;
+    let loud: Vec<f32> = (0..n)
+        .map(|i| loudness_db(&x.samples, centre(i), eff))
+        .collect();
+    // The silence gate comes before the LPC, so silent frames cost nothing but their loudness.
+    let max = loud.iter().copied().fold(-120.0f32, f32::max);
+    let candidates = loud
+        .iter()
+        .enumerate()
+        .map(|(i, &l)| {
+            let mut cands = Vec::new();
+            if !silent(l, max, opts.silence_db) {
+                an.candidates(&x.samples, centre(i), &mut cands);
+            }
+            cands
+        })
+        .collect();
     Ok(RawFrames {
         candidates,
         loudness_db: loud,
     })
 }
 
-fn gate_silence(raw: &mut RawFrames, silence_db: f32) {
-    let max = raw.loudness_db.iter().copied().fold(-120.0f32, f32::max);
-    for (c, l) in raw.candidates.iter_mut().zip(&raw.loudness_db) {
-        if *l < max - silence_db || *l <= -100.0 {
-            c.clear();
-        }
-    }
+/// Whether a frame of loudness `l` is silence in a file whose loudest frame is `max` (dB).
+fn silent(l: f32, max: f32, silence_db: f32) -> bool {
+    l < max - silence_db || l <= -100.0
 }
 
 /// How unsteady and wide the tracks are at one ceiling (lower is better), over `frames`.
@@ -323,8 +318,7 @@ pub fn analyze_formants_ceiling(
     };
     let mut best: Option<Best> = None;
     for &c in &ceilings {
-        let mut raw = raw_frames(audio, opts, c, 1)?;
-        gate_silence(&mut raw, opts.silence_db);
+        let raw = raw_frames(audio, opts, c)?;
         let tracks = track(&raw.candidates, &opts.tracker);
         let voiced: Vec<bool> = raw.candidates.iter().map(|c| !c.is_empty()).collect();
         let stress = if ceilings.len() > 1 {

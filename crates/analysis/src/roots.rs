@@ -171,6 +171,11 @@ pub fn roots_from(c: &[f64], init: Option<&[Complex64]>) -> Vec<Complex64> {
     }
     let mut z: Vec<Complex64> = match init {
         Some(i) if i.len() == n && i.iter().all(|z| z.re.is_finite() && z.im.is_finite()) => {
+            if let Some(z) = newton_from(c, i) {
+                NOK.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                return z;
+            }
+            NFAIL.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             i.to_vec()
         }
         _ => (0..n)
@@ -214,6 +219,7 @@ pub fn roots_from(c: &[f64], init: Option<&[Complex64]>) -> Vec<Complex64> {
             }
         }
         if all {
+            ABOK.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             for r in &mut z {
                 if r.im.abs() < 1e-10 * r.re.abs().max(1e-300) {
                     r.im = 0.0;
@@ -224,3 +230,93 @@ pub fn roots_from(c: &[f64], init: Option<&[Complex64]>) -> Vec<Complex64> {
     }
     roots(c)
 }
+
+/// Value and first derivative of a real polynomial at complex `x`, with a rounding bound on
+/// the value.
+fn horner1(p: &[f64], x: Complex64) -> (Complex64, Complex64, f64) {
+    let mut b = Complex64::new(p[0], 0.0);
+    let mut d = Complex64::new(0.0, 0.0);
+    let abx = x.l1_norm();
+    let mut err = b.l1_norm();
+    for &coef in &p[1..] {
+        d = x * d + b;
+        b = x * b + coef;
+        err = b.l1_norm() + abx * err;
+    }
+    (b, d, err * f64::EPSILON)
+}
+
+/// The cheap warm start: plain Newton on the full polynomial from each root of `init` in the
+/// upper half plane (real ones included), conjugates added at the end. LPC poles move little
+/// between frames, so two or three steps per root suffice, a fifth of an Aberth sweep. The
+/// result is accepted only when every start converged to a distinct root and the count is the
+/// degree, which then proves it is the complete set; otherwise `None` (the caller falls back).
+fn newton_from(c: &[f64], init: &[Complex64]) -> Option<Vec<Complex64>> {
+    let n = c.len() - 1;
+    let mut half: Vec<Complex64> = Vec::with_capacity(n);
+    for z in init {
+        if z.im > 0.0 || (z.im == 0.0 && z.re.is_finite()) {
+            half.push(*z);
+        }
+    }
+    let count = |h: &[Complex64]| h.iter().map(|z| if z.im > 0.0 { 2 } else { 1 }).sum::<usize>();
+    if count(&half) != n {
+        R1.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        return None;
+    }
+    for z in &mut half {
+        let mut ok = false;
+        for _ in 0..12 {
+            let (v, d, err) = horner1(c, *z);
+            if v.l1_norm() <= err {
+                ok = true;
+                break;
+            }
+            let step = v / d;
+            if !(step.re.is_finite() && step.im.is_finite()) {
+                return None;
+            }
+            *z -= step;
+            if step.l1_norm() < 1e-10 * z.l1_norm().max(1e-3) {
+                ok = true;
+                break;
+            }
+        }
+        if !ok {
+            R2.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            return None;
+        }
+        if z.im < 0.0 {
+            *z = z.conj();
+        }
+    }
+    // A complex start that fell onto the real axis (or a pair that merged) breaks the count
+    // or the distinctness below.
+    for (i, a) in half.iter().enumerate() {
+        let scale = a.l1_norm().max(1e-3);
+        if a.im > 0.0 && a.im < 1e-8 * scale {
+            R3.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            return None;
+        }
+        for b in &half[i + 1..] {
+            if (a - b).l1_norm() < 1e-7 * scale {
+                return None;
+            }
+        }
+    }
+    let mut out = Vec::with_capacity(n);
+    for z in half {
+        out.push(z);
+        if z.im > 0.0 {
+            out.push(z.conj());
+        }
+    }
+    Some(out)
+}
+
+pub static NOK: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+pub static NFAIL: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+pub static ABOK: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+pub static R1: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+pub static R2: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+pub static R3: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);

@@ -54,57 +54,81 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
     if n == 0 {
         return Vec::new();
     }
-    let states: Vec<Vec<[u8; 3]>> = frames
+    let tables: Vec<Vec<[u8; 3]>> = (0..=MAX_CANDS).map(states_for).collect();
+    let states = |t: usize| &tables[frames[t].len().min(MAX_CANDS)];
+    // Back pointers of all frames in one buffer (at most 26 states per frame fit a u8).
+    let mut offsets = Vec::with_capacity(n + 1);
+    let mut back: Vec<u8> = Vec::with_capacity(n * 8);
+    let mut cost: Vec<f64> = states(0)
         .iter()
-        .map(|c| states_for(c.len().min(MAX_CANDS)))
+        .map(|st| local_cost(&frames[0], st, opts))
         .collect();
-    let local: Vec<Vec<f64>> = frames
-        .iter()
-        .zip(&states)
-        .map(|(c, s)| s.iter().map(|st| local_cost(c, st, opts)).collect())
-        .collect();
-    let mut cost = local[0].clone();
-    let mut back: Vec<Vec<u16>> = Vec::with_capacity(n);
-    back.push(vec![0; states[0].len()]);
+    offsets.push(0);
+    back.resize(cost.len(), 0);
+    let mut new_cost = Vec::new();
+    let mut order: Vec<u8> = Vec::new();
+    let mut prev_idx: Vec<[usize; 3]> = Vec::new();
+    let mut trans = [0.0; (MAX_CANDS + 1) * (MAX_CANDS + 1)];
+    let mut log_prev = [0.0; MAX_CANDS];
+    let mut log_cur = [0.0; MAX_CANDS];
+    for (l, c) in log_prev.iter_mut().zip(&frames[0]) {
+        *l = c.f.log2();
+    }
     for t in 1..n {
-        // Per-track transition costs between (candidate or missing) of t−1 and t.
         let (cp, cc) = (&frames[t - 1], &frames[t]);
         let kp = cp.len().min(MAX_CANDS) + 1;
         let kc = cc.len().min(MAX_CANDS) + 1;
-        let mut trans = vec![0.0; kp * kc];
+        for (l, c) in log_cur.iter_mut().zip(cc) {
+            *l = c.f.log2();
+        }
+        // Per-track transition costs between (candidate or missing) of t−1 and t; index kp−1
+        // (kc−1) is "missing".
         for i in 0..kp {
             for j in 0..kc {
-                let a = (i < kp - 1).then(|| cp[i].f);
-                let b = (j < kc - 1).then(|| cc[j].f);
-                trans[i * kc + j] = match (a, b) {
-                    (Some(x), Some(y)) => opts.transition_cost * (y / x).log2().abs(),
-                    (None, None) => 0.0,
+                trans[i * kc + j] = match (i < kp - 1, j < kc - 1) {
+                    (true, true) => opts.transition_cost * (log_cur[j] - log_prev[i]).abs(),
+                    (false, false) => 0.0,
                     _ => opts.onoff_cost,
                 };
             }
         }
         let idx = |s: u8, k: usize| if s == MISSING { k - 1 } else { usize::from(s) };
-        let mut new_cost = Vec::with_capacity(states[t].len());
-        let mut new_back = Vec::with_capacity(states[t].len());
-        for (si, st) in states[t].iter().enumerate() {
+        let prev_states = states(t - 1);
+        prev_idx.clear();
+        prev_idx.extend(
+            prev_states
+                .iter()
+                .map(|ps| [idx(ps[0], kp) * kc, idx(ps[1], kp) * kc, idx(ps[2], kp) * kc]),
+        );
+        // Previous states by increasing cost: transition costs are never negative, so once a
+        // state's own cost reaches the best total so far, no later one can win (exact pruning).
+        order.clear();
+        order.extend(0..prev_states.len() as u8);
+        order.sort_by(|a, b| cost[usize::from(*a)].total_cmp(&cost[usize::from(*b)]));
+        new_cost.clear();
+        for st in states(t) {
             let cur = [idx(st[0], kc), idx(st[1], kc), idx(st[2], kc)];
             let mut best = f64::INFINITY;
-            let mut arg = 0u16;
-            for (pi, ps) in states[t - 1].iter().enumerate() {
-                let c = cost[pi]
-                    + trans[idx(ps[0], kp) * kc + cur[0]]
-                    + trans[idx(ps[1], kp) * kc + cur[1]]
-                    + trans[idx(ps[2], kp) * kc + cur[2]];
+            let mut arg = 0u8;
+            for &pi in &order {
+                let p = usize::from(pi);
+                let base = cost[p];
+                if base >= best {
+                    break;
+                }
+                let pj = &prev_idx[p];
+                let c = base + trans[pj[0] + cur[0]] + trans[pj[1] + cur[1]] + trans[pj[2] + cur[2]];
                 if c < best {
                     best = c;
-                    arg = pi as u16;
+                    arg = pi;
                 }
             }
-            new_cost.push(best + local[t][si]);
-            new_back.push(arg);
+            new_cost.push(best + local_cost(cc, st, opts));
+            back.push(arg);
         }
-        cost = new_cost;
-        back.push(new_back);
+        offsets.push(back.len() - new_cost.len());
+        std::mem::swap(&mut cost, &mut new_cost);
+        std::mem::swap(&mut log_prev, &mut log_cur);
     }
     let mut s = cost
         .iter()
@@ -113,11 +137,11 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
         .map_or(0, |(i, _)| i);
     let mut out = vec![[None; 3]; n];
     for t in (0..n).rev() {
-        let st = states[t][s];
+        let st = states(t)[s];
         for k in 0..3 {
             out[t][k] = (st[k] != MISSING).then(|| frames[t][usize::from(st[k])]);
         }
-        s = usize::from(back[t][s]);
+        s = usize::from(back[offsets[t] + s]);
     }
     out
 }

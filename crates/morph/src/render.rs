@@ -47,8 +47,10 @@ impl Camera {
         } else {
             1.0
         };
-        let dist = half / (fov.to_radians() * 0.5).tan() / zoom + 0.5 * s[2];
-        let eye = [focus[0], focus[1], focus[2] + dist + 0.5 * s[2]];
+        // Distance from the front of the bounds, so zooming in gets close to the surface
+        // rather than to the middle of the head.
+        let dist = half / (fov.to_radians() * 0.5).tan() / zoom;
+        let eye = [focus[0], focus[1], bounds.max[2] + dist];
         let depth = dist + 2.0 * s[2].max(half);
         Self {
             eye,

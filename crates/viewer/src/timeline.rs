@@ -554,7 +554,8 @@ impl Timeline {
         let mut x = rect.left();
         while x <= rect.right() {
             pts.push(pos2(x, vy(curve.eval(axis.t(x)).clamp(lo, hi))));
-            x += 2.0;
+            // Every 3 px is smooth to the eye and keeps the renderer's triangle count down.
+            x += 3.0;
         }
         clip.add(Shape::line(pts, Stroke::new(1.8, color)));
 

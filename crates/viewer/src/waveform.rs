@@ -3,7 +3,7 @@
 /// Samples per bucket of the envelope.
 const BUCKET: usize = 32;
 
-/// The audio's min and max per bucket of [`BUCKET`] samples.
+/// The audio's min and max per bucket of 32 samples.
 #[derive(Debug, Clone, Default)]
 pub struct Waveform {
     mins: Vec<f32>,
