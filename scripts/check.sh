@@ -53,6 +53,25 @@ fi
 echo "check: cargo test"
 cargo test --workspace --locked
 
+# The Khronos glTF validator on kuchipaku's animation export (npm package gltf-validator).
+if [ $quick -eq 0 ]; then
+  if command -v npm >/dev/null 2>&1 && command -v node >/dev/null 2>&1; then
+    validator="$PWD/target/gltf-validator"
+    if [ ! -d "$validator/node_modules/gltf-validator" ]; then
+      mkdir -p "$validator"
+      npm install --prefix "$validator" --no-audit --no-fund --silent gltf-validator@2.0.0-dev.3.10 >/dev/null
+    fi
+    echo "check: gltf-validator on exported animations"
+    KUCHIPAKU_GLTF_VALIDATOR="$validator" \
+      cargo test -q -p kuchipaku-morph --locked --test export -- --ignored exports_pass_the_khronos_validator
+  elif [ "${CI:-}" = "true" ]; then
+    echo "check: node and npm are needed in CI for the glTF validator" >&2
+    exit 1
+  else
+    echo "check: skipping the glTF validator (install node and npm to run it)"
+  fi
+fi
+
 if [ $quick -eq 0 ] && [ -x scripts/viewer-smoke.sh ]; then
   echo "check: viewer smoke test"
   scripts/viewer-smoke.sh

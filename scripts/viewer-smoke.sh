@@ -22,8 +22,8 @@ if [ -n "${KUCHIPAKU_BIN:-}" ]; then
 elif [ -x "$target/release/kuchipaku" ] && "$target/release/kuchipaku" viewer --help >/dev/null 2>&1; then
   cmd=("$target/release/kuchipaku" viewer --exit-after "$secs")
 else
-  cargo build --release -q -p kuchipaku-viewer --example viewer
-  cmd=("$target/release/examples/viewer" --exit-after "$secs")
+  cargo build --release -q --bin kuchipaku
+  cmd=("$target/release/kuchipaku" viewer --exit-after "$secs")
 fi
 
 echo "smoke: ${cmd[*]}"

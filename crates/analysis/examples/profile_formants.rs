@@ -44,10 +44,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     {
         use std::sync::atomic::Ordering::Relaxed;
-        use kuchipaku_analysis::roots::{ABOK, NFAIL, NOK};
-        println!("newton ok {} fail {} aberth ok {}", NOK.load(Relaxed), NFAIL.load(Relaxed), ABOK.load(Relaxed));
-        use kuchipaku_analysis::roots::{R1,R2,R3};
-        println!("count {} noconv {} nearreal {}", R1.load(Relaxed), R2.load(Relaxed), R3.load(Relaxed));
+        use kuchipaku_analysis::roots::{ABN, ABC, ABI};
+        println!("aberth calls {} undone roots {} sweeps {}", ABC.load(Relaxed), ABN.load(Relaxed), ABI.load(Relaxed));
     }
     println!(
         "analyze_formants: median {:.2} ms, min {:.2} ms; resample to 11 kHz alone {:.2} ms",

@@ -160,8 +160,9 @@ fn polish(p: &[f64], x: &mut Complex64) {
 }
 
 /// All roots by the Aberth–Ehrlich simultaneous iteration, started from `init` (e.g. the previous
-/// frame's roots, which LPC poles barely move from) or from a circle. Falls back to [`roots`]
-/// when it does not converge. Same contract as [`roots`].
+/// frame's roots, which LPC poles barely move from) or from a circle. With a start, plain Newton
+/// on each root goes first (see [`newton_from`]) and Aberth only finishes the roots Newton could
+/// not. Falls back to [`roots`] when it does not converge. Same contract as [`roots`].
 pub fn roots_from(c: &[f64], init: Option<&[Complex64]>) -> Vec<Complex64> {
     let start = c.iter().position(|v| *v != 0.0).unwrap_or(c.len());
     let c = &c[start..];
@@ -169,27 +170,38 @@ pub fn roots_from(c: &[f64], init: Option<&[Complex64]>) -> Vec<Complex64> {
     if n < 3 || c.iter().any(|v| !v.is_finite()) {
         return roots(c);
     }
-    let mut z: Vec<Complex64> = match init {
+    let (z, done) = match init {
         Some(i) if i.len() == n && i.iter().all(|z| z.re.is_finite() && z.im.is_finite()) => {
-            if let Some(z) = newton_from(c, i) {
-                NOK.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                return z;
+            match newton_from(c, i) {
+                Ok(z) => return z,
+                Err(partial) => {
+                    ABN.fetch_add(partial.1.iter().filter(|d| !**d).count(), std::sync::atomic::Ordering::Relaxed);
+                    ABC.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    partial
+                }
             }
-            NFAIL.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            i.to_vec()
         }
-        _ => (0..n)
-            .map(|k| {
-                Complex64::from_polar(
-                    0.9,
-                    (k as f64 + 0.25) * 2.0 * std::f64::consts::PI / n as f64,
-                )
-            })
-            .collect(),
+        _ => (
+            (0..n)
+                .map(|k| {
+                    Complex64::from_polar(
+                        0.9,
+                        (k as f64 + 0.25) * 2.0 * std::f64::consts::PI / n as f64,
+                    )
+                })
+                .collect(),
+            vec![false; n],
+        ),
     };
+    aberth(c, z, done).unwrap_or_else(|| roots(c))
+}
+
+/// Aberth–Ehrlich iterations on the roots not yet `done`; `None` when they do not converge.
+fn aberth(c: &[f64], mut z: Vec<Complex64>, mut done: Vec<bool>) -> Option<Vec<Complex64>> {
+    let n = z.len();
     // Converged roots stop moving (a relative step of 1e-10 is 5e-7 Hz at a 5.5 kHz ceiling).
-    let mut done = vec![false; n];
     for _ in 0..60 {
+        ABI.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let mut all = true;
         for i in 0..n {
             if done[i] {
@@ -209,7 +221,7 @@ pub fn roots_from(c: &[f64], init: Option<&[Complex64]>) -> Vec<Complex64> {
             }
             let step = w / (1.0 - w * s);
             if !(step.re.is_finite() && step.im.is_finite()) {
-                return roots(c);
+                return None;
             }
             z[i] -= step;
             if step.l1_norm() < 1e-10 * z[i].l1_norm().max(1e-3) {
@@ -219,104 +231,108 @@ pub fn roots_from(c: &[f64], init: Option<&[Complex64]>) -> Vec<Complex64> {
             }
         }
         if all {
-            ABOK.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             for r in &mut z {
                 if r.im.abs() < 1e-10 * r.re.abs().max(1e-300) {
                     r.im = 0.0;
                 }
             }
-            return z;
+            return Some(z);
         }
     }
-    roots(c)
+    None
 }
 
-/// Value and first derivative of a real polynomial at complex `x`, with a rounding bound on
-/// the value.
-fn horner1(p: &[f64], x: Complex64) -> (Complex64, Complex64, f64) {
+/// Value and first derivative of a real polynomial at complex `x`.
+fn horner1(p: &[f64], x: Complex64) -> (Complex64, Complex64) {
     let mut b = Complex64::new(p[0], 0.0);
     let mut d = Complex64::new(0.0, 0.0);
-    let abx = x.l1_norm();
-    let mut err = b.l1_norm();
     for &coef in &p[1..] {
         d = x * d + b;
         b = x * b + coef;
-        err = b.l1_norm() + abx * err;
     }
-    (b, d, err * f64::EPSILON)
+    (b, d)
 }
+
+/// Roots and "converged" flags for [`aberth`] to finish.
+type Partial = (Vec<Complex64>, Vec<bool>);
 
 /// The cheap warm start: plain Newton on the full polynomial from each root of `init` in the
 /// upper half plane (real ones included), conjugates added at the end. LPC poles move little
 /// between frames, so two or three steps per root suffice, a fifth of an Aberth sweep. The
 /// result is accepted only when every start converged to a distinct root and the count is the
-/// degree, which then proves it is the complete set; otherwise `None` (the caller falls back).
-fn newton_from(c: &[f64], init: &[Complex64]) -> Option<Vec<Complex64>> {
+/// degree, which then proves it is the complete set. Otherwise the converged, distinct roots
+/// (and their conjugates) are handed on as done, the others at their start.
+fn newton_from(c: &[f64], init: &[Complex64]) -> std::result::Result<Vec<Complex64>, Partial> {
     let n = c.len() - 1;
-    let mut half: Vec<Complex64> = Vec::with_capacity(n);
-    for z in init {
-        if z.im > 0.0 || (z.im == 0.0 && z.re.is_finite()) {
-            half.push(*z);
-        }
+    let half: Vec<Complex64> = init
+        .iter()
+        .copied()
+        .filter(|z| z.im > 0.0 || z.im == 0.0)
+        .collect();
+    let weight = |z: &Complex64| if z.im > 0.0 { 2 } else { 1 };
+    if half.iter().map(weight).sum::<usize>() != n {
+        return Err((init.to_vec(), vec![false; n]));
     }
-    let count = |h: &[Complex64]| h.iter().map(|z| if z.im > 0.0 { 2 } else { 1 }).sum::<usize>();
-    if count(&half) != n {
-        R1.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        return None;
-    }
-    for z in &mut half {
-        let mut ok = false;
-        for _ in 0..12 {
-            let (v, d, err) = horner1(c, *z);
-            if v.l1_norm() <= err {
-                ok = true;
-                break;
-            }
+    let mut got = half.clone();
+    let mut ok = vec![false; half.len()];
+    for (z, ok) in got.iter_mut().zip(ok.iter_mut()) {
+        for _ in 0..8 {
+            let (v, d) = horner1(c, *z);
             let step = v / d;
             if !(step.re.is_finite() && step.im.is_finite()) {
-                return None;
-            }
-            *z -= step;
-            if step.l1_norm() < 1e-10 * z.l1_norm().max(1e-3) {
-                ok = true;
                 break;
             }
-        }
-        if !ok {
-            R2.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            return None;
+            *z -= step;
+            // Quadratic convergence: after a step this small the error is below 1e-12.
+            if step.l1_norm() < 1e-6 * z.l1_norm().max(1e-3) {
+                *ok = true;
+                break;
+            }
         }
         if z.im < 0.0 {
             *z = z.conj();
         }
     }
-    // A complex start that fell onto the real axis (or a pair that merged) breaks the count
-    // or the distinctness below.
-    for (i, a) in half.iter().enumerate() {
+    // A complex start that fell onto the real axis, or two starts that found the same root,
+    // do not count as converged.
+    for i in 0..got.len() {
+        let a = got[i];
         let scale = a.l1_norm().max(1e-3);
-        if a.im > 0.0 && a.im < 1e-8 * scale {
-            R3.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            return None;
+        if (a.im > 0.0 && a.im < 1e-8 * scale) || (half[i].im == 0.0) != (a.im == 0.0) {
+            ok[i] = false;
         }
-        for b in &half[i + 1..] {
-            if (a - b).l1_norm() < 1e-7 * scale {
-                return None;
+        for j in 0..i {
+            if ok[i] && ok[j] && (a - got[j]).l1_norm() < 1e-7 * scale {
+                ok[i] = false;
             }
         }
     }
-    let mut out = Vec::with_capacity(n);
-    for z in half {
-        out.push(z);
-        if z.im > 0.0 {
-            out.push(z.conj());
+    let all = ok.iter().all(|v| *v);
+    let mut z = Vec::with_capacity(n);
+    let mut done = Vec::with_capacity(n);
+    for ((g, h), k) in got.iter().zip(&half).zip(&ok) {
+        let r = if *k { *g } else { *h };
+        z.push(r);
+        done.push(*k);
+        if r.im > 0.0 {
+            z.push(r.conj());
+            done.push(*k);
         }
     }
-    Some(out)
+    if all {
+        return Ok(z);
+    }
+    // From a conjugate-symmetric start Aberth stays symmetric, so a real start could never
+    // become a complex root (two real poles merging into a pair): nudge the open ones apart.
+    let mut k = 1.0;
+    for (r, d) in z.iter_mut().zip(&done) {
+        if !d {
+            *r *= Complex64::new(1.0, 0.01 * k);
+            k += 1.0;
+        }
+    }
+    Err((z, done))
 }
-
-pub static NOK: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-pub static NFAIL: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-pub static ABOK: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-pub static R1: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-pub static R2: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-pub static R3: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+pub static ABN: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+pub static ABC: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+pub static ABI: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);

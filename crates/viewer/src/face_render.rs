@@ -8,7 +8,8 @@
 
 use egui_wgpu::wgpu;
 use glam::{Mat4, Vec3};
-use kuchipaku_morph::{Face, GpuBlender, GpuVertex};
+use crate::control_mode::ControlFrame;
+use kuchipaku_morph::{Face, GpuBlender, GpuControl, GpuVertex};
 use std::sync::{Arc, Mutex};
 use wgpu::util::DeviceExt;
 
@@ -86,6 +87,11 @@ struct Mesh {
     blender: GpuBlender,
     /// Per primitive: material bind group, index range, base vertex.
     draws: Vec<(wgpu::BindGroup, std::ops::Range<u32>, i32)>,
+    /// The control kernel for the rig of this generation.
+    control: Option<(u64, GpuControl)>,
+    /// Weights and offsets the control kernel last wrote into the vertex buffer: while set,
+    /// the buffer holds offsets the plain blend does not know about.
+    controlled: Option<(Vec<f32>, Vec<[f32; 3]>)>,
 }
 
 struct Target {
@@ -270,6 +276,7 @@ impl FaceGpu {
         weights: &[f32],
         camera: Camera,
         size: [u32; 2],
+        control: Option<&ControlFrame>,
     ) -> Result<(), String> {
         self.ensure_target(device, size);
         let aspect = size[0] as f32 / size[1] as f32;
@@ -282,9 +289,38 @@ impl FaceGpu {
         let (Some(mesh), Some(target)) = (self.mesh.as_mut(), self.target.as_ref()) else {
             return Err("no mesh".into());
         };
-        mesh.blender
-            .encode(encoder, weights)
-            .map_err(|e| e.to_string())?;
+        // Zero offsets take the plain blend, which only re-resolves what moved; the control
+        // kernel needs a full resolve every time it runs.
+        match control.filter(|c| c.offsets.iter().flatten().any(|v| *v != 0.0)) {
+            Some(c) => {
+                if mesh.control.as_ref().is_none_or(|(g, _)| *g != c.generation) {
+                    let k = GpuControl::new(device, queue, &c.rig, &mesh.blender)
+                        .map_err(|e| e.to_string())?;
+                    mesh.control = Some((c.generation, k));
+                    mesh.controlled = None;
+                }
+                let same = mesh
+                    .controlled
+                    .as_ref()
+                    .is_some_and(|(w, o)| w.as_slice() == weights && *o == c.offsets);
+                if let Some((_, k)) = mesh.control.as_mut()
+                    && !same
+                {
+                    // Submits on its own, ahead of egui's encoder, which draws the result.
+                    k.blend(&mut mesh.blender, weights, &c.offsets)
+                        .map_err(|e| e.to_string())?;
+                    mesh.controlled = Some((weights.to_vec(), c.offsets.clone()));
+                }
+            }
+            None => {
+                if mesh.controlled.take().is_some() {
+                    mesh.blender.invalidate();
+                }
+                mesh.blender
+                    .encode(encoder, weights)
+                    .map_err(|e| e.to_string())?;
+            }
+        }
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("face offscreen"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -366,6 +402,8 @@ impl FaceGpu {
             generation,
             blender,
             draws,
+            control: None,
+            controlled: None,
         });
         Ok(())
     }
@@ -451,7 +489,7 @@ pub fn render_frames(
     let mut n = 0;
     for weights in frames {
         let mut enc = device.create_command_encoder(&Default::default());
-        gpu.draw(device, queue, &mut enc, face, &weights, camera, size)?;
+        gpu.draw(device, queue, &mut enc, face, &weights, camera, size, None)?;
         let Some(target) = gpu.target.as_ref() else {
             return Err("no render target".into());
         };
@@ -520,6 +558,8 @@ pub struct FaceCallback {
     /// Size of the view in physical pixels.
     pub size_px: [u32; 2],
     pub status: SharedStatus,
+    /// Control-point offsets to apply after the blend.
+    pub control: Option<ControlFrame>,
 }
 
 impl egui_wgpu::CallbackTrait for FaceCallback {
@@ -556,6 +596,7 @@ impl egui_wgpu::CallbackTrait for FaceCallback {
             &self.weights,
             self.camera,
             size,
+            self.control.as_ref(),
         ) {
             report(e);
             return Vec::new();

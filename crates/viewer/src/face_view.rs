@@ -3,6 +3,7 @@
 //! flat diagram of the mouth, brows and eyes is drawn from the same target weights, so the
 //! composition is still visible.
 
+use crate::control_mode::{self, ControlFrame, Projector};
 use crate::face_render::{Camera, FaceCallback, SharedStatus};
 use egui::{Align2, Color32, FontId, Pos2, Rect, Sense, Shape, Stroke, Ui, Vec2, pos2};
 use kuchipaku_morph::Face;
@@ -14,6 +15,22 @@ use std::sync::Arc;
 pub struct FaceView {
     pub camera: Camera,
     pub status: SharedStatus,
+    /// Control points on screen as last drawn (`None`: behind the camera).
+    pub points: Vec<Option<Pos2>>,
+    /// The control point being dragged, with its mesh position when the drag began.
+    point_drag: Option<(usize, [f32; 3])>,
+}
+
+/// Hit radius of a control handle, in points.
+const HANDLE_RADIUS: f32 = 9.0;
+
+/// A control point dragged in the face view: `delta` is the mesh-space x/y move since the drag
+/// began; `finished` on the frame the button is released.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointDrag {
+    pub point: usize,
+    pub delta: [f32; 2],
+    pub finished: bool,
 }
 
 /// What the face view draws this frame.
@@ -25,13 +42,76 @@ pub struct FaceInput<'a> {
     /// Target weights by name (composed at the playhead).
     pub weights: &'a BTreeMap<String, f32>,
     pub caption: String,
+    /// Control-point offsets to render, if any.
+    pub control: Option<ControlFrame>,
+    /// Whether to draw the control handles and let them be dragged.
+    pub handles: bool,
 }
 
 impl FaceView {
-    pub fn show(&mut self, ui: &mut Ui, input: FaceInput<'_>) {
+    /// Draws the view; returns the control-point drag of this frame, if any.
+    pub fn show(&mut self, ui: &mut Ui, input: FaceInput<'_>) -> Option<PointDrag> {
         let rect = ui.available_rect_before_wrap();
         let resp = ui.allocate_rect(rect, Sense::click_and_drag());
-        if resp.dragged_by(egui::PointerButton::Primary) {
+        // Control points in mesh space and on screen, from last frame's camera (what the user
+        // sees and grabs).
+        let handles = match (&input.control, input.face) {
+            (Some(c), Some((face, _))) if input.handles => {
+                let weights: Vec<f32> = face
+                    .target_names()
+                    .iter()
+                    .map(|n| input.weights.get(n).copied().unwrap_or(0.0))
+                    .collect();
+                let mesh = control_mode::point_positions(face, &c.rig, &weights, &c.offsets);
+                Some((Projector::new(face, self.camera, rect), mesh))
+            }
+            _ => None,
+        };
+        let mut out = None;
+        if let Some((proj, mesh)) = &handles {
+            if resp.drag_started_by(egui::PointerButton::Primary)
+                && let Some(press) = ui.input(|i| i.pointer.press_origin())
+            {
+                self.point_drag = mesh
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(j, p)| Some((j, proj.project(*p)?.distance(press), *p)))
+                    .filter(|(_, d, _)| *d <= HANDLE_RADIUS)
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .map(|(j, _, p)| (j, p));
+            }
+            if let Some((j, start)) = self.point_drag {
+                let total = ui.input(|i| {
+                    i.pointer
+                        .press_origin()
+                        .zip(i.pointer.latest_pos())
+                        .map(|(a, b)| b - a)
+                });
+                let finished = resp.drag_stopped() || !resp.dragged();
+                if let Some(delta) = total.and_then(|d| proj.unproject_xy(start, d)) {
+                    out = Some(PointDrag {
+                        point: j,
+                        delta,
+                        finished,
+                    });
+                } else if finished {
+                    out = Some(PointDrag {
+                        point: j,
+                        delta: [0.0; 2],
+                        finished,
+                    });
+                }
+                if finished {
+                    self.point_drag = None;
+                }
+            }
+        } else {
+            self.point_drag = None;
+        }
+        if self.point_drag.is_none()
+            && out.is_none()
+            && resp.dragged_by(egui::PointerButton::Primary)
+        {
             let d = resp.drag_delta();
             self.camera.yaw -= d.x * 0.01;
             self.camera.pitch = (self.camera.pitch + d.y * 0.01).clamp(-1.4, 1.4);
@@ -68,6 +148,7 @@ impl FaceView {
                         camera: self.camera,
                         size_px,
                         status: Arc::clone(&self.status),
+                        control: input.control.clone(),
                     },
                 ));
             }
@@ -101,7 +182,31 @@ impl FaceView {
                 Color32::from_gray(170),
             );
         }
-        resp.on_hover_text("Drag to orbit, wheel to zoom, double-click to reset the camera");
+        self.points.clear();
+        if let Some((proj, mesh)) = &handles {
+            let hover = ui.input(|i| i.pointer.hover_pos());
+            for (j, p) in mesh.iter().enumerate() {
+                let s = proj.project(*p);
+                self.points.push(s);
+                let Some(s) = s.filter(|s| rect.contains(*s)) else {
+                    continue;
+                };
+                let active = out.is_some_and(|d| d.point == j)
+                    || hover.is_some_and(|h| h.distance(s) <= HANDLE_RADIUS);
+                let fill = if active {
+                    Color32::from_rgb(255, 210, 90)
+                } else {
+                    Color32::from_rgb(90, 200, 255)
+                };
+                painter.circle(s, 4.5, fill, Stroke::new(1.5, Color32::from_gray(20)));
+            }
+        }
+        resp.on_hover_text(if handles.is_some() {
+            "Drag a control point to key its offset at the playhead; drag elsewhere to orbit"
+        } else {
+            "Drag to orbit, wheel to zoom, double-click to reset the camera"
+        });
+        out
     }
 }
 

@@ -17,6 +17,7 @@
 
 pub mod app;
 pub mod autosave;
+pub mod control_mode;
 pub mod document;
 pub mod edit;
 mod error;
