@@ -42,11 +42,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let frames = analyze_formants(&audio, &opts)?;
         write_formants_csv(&frames, std::fs::File::create(path)?)?;
     }
-    {
-        use std::sync::atomic::Ordering::Relaxed;
-        use kuchipaku_analysis::roots::{ABN, ABC, ABI};
-        println!("aberth calls {} undone roots {} sweeps {}", ABC.load(Relaxed), ABN.load(Relaxed), ABI.load(Relaxed));
-    }
     println!(
         "analyze_formants: median {:.2} ms, min {:.2} ms; resample to 11 kHz alone {:.2} ms",
         1e3 * times[runs / 2],

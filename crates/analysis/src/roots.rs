@@ -174,11 +174,7 @@ pub fn roots_from(c: &[f64], init: Option<&[Complex64]>) -> Vec<Complex64> {
         Some(i) if i.len() == n && i.iter().all(|z| z.re.is_finite() && z.im.is_finite()) => {
             match newton_from(c, i) {
                 Ok(z) => return z,
-                Err(partial) => {
-                    ABN.fetch_add(partial.1.iter().filter(|d| !**d).count(), std::sync::atomic::Ordering::Relaxed);
-                    ABC.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                    partial
-                }
+                Err(partial) => partial,
             }
         }
         _ => (
@@ -201,7 +197,6 @@ fn aberth(c: &[f64], mut z: Vec<Complex64>, mut done: Vec<bool>) -> Option<Vec<C
     let n = z.len();
     // Converged roots stop moving (a relative step of 1e-10 is 5e-7 Hz at a 5.5 kHz ceiling).
     for _ in 0..60 {
-        ABI.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let mut all = true;
         for i in 0..n {
             if done[i] {
@@ -333,6 +328,3 @@ fn newton_from(c: &[f64], init: &[Complex64]) -> std::result::Result<Vec<Complex
     }
     Err((z, done))
 }
-pub static ABN: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-pub static ABC: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-pub static ABI: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);

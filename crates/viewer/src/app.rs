@@ -6,6 +6,7 @@
 //! bar under it.
 
 use crate::autosave::Autosave;
+use crate::control_mode::ControlMode;
 use crate::document::{self, Document};
 use crate::edit::{self, CurveId};
 use crate::export::{self, ExportKind};
@@ -96,6 +97,8 @@ pub struct ViewerApp {
     pub timeline: Timeline,
     pub playback: Playback,
     pub face_view: FaceView,
+    /// Control-point mode (ΔM handles on the mouth).
+    pub control: ControlMode,
     /// Target weights at the playhead, as last drawn.
     pub weights: BTreeMap<String, f32>,
     gpu: bool,
@@ -126,6 +129,7 @@ impl ViewerApp {
             timeline: Timeline::default(),
             playback: config.playback,
             face_view: FaceView::default(),
+            control: ControlMode::default(),
             weights: BTreeMap::new(),
             gpu: render_state.is_some(),
             render_state: render_state.cloned(),
@@ -277,7 +281,13 @@ impl ViewerApp {
     }
 
     fn set_document(&mut self, doc: Document) {
+        // Generations keep rising across documents, so GPU meshes, textures and the control
+        // rig built for the previous face are never mistaken for this one's.
+        let (face_gen, audio_gen) = (self.doc.face_generation, self.doc.audio_generation);
         self.doc = doc;
+        self.doc.face_generation += face_gen;
+        self.doc.audio_generation += audio_gen;
+        self.control.invalidate();
         self.history.clear();
         self.timeline = Timeline::default();
         self.autosave = Autosave::new(self.doc.project.settings.autosave_interval_s);
@@ -336,6 +346,7 @@ impl ViewerApp {
             .is_some_and(|t| (t.fps - self.doc.project.settings.fps).abs() > 1e-9);
         let reloaded = self.doc.sync_inputs();
         if reloaded {
+            self.control.invalidate();
             self.load_playback();
         } else if fps_changed {
             self.doc.reanalyze();
@@ -508,6 +519,40 @@ impl ViewerApp {
         }
     }
 
+    /// A control point dragged in the face view: keys its x/y offsets at the playhead (on a
+    /// frame centre when snapping), one undo step per drag.
+    fn drag_control_point(&mut self, d: crate::face_view::PointDrag, t: f64) {
+        let s = &self.doc.project.settings;
+        let t = if s.snap_to_frames {
+            edit::snap_to_frame(t, s.fps)
+        } else {
+            t
+        };
+        if let Some((label, before)) =
+            self.control
+                .drag(&mut self.doc.project.scene, d.point, d.delta, t, d.finished)
+        {
+            self.commit_scene(label, before);
+        }
+    }
+
+    /// Turns control-point mode on or off.
+    pub fn set_control_mode(&mut self, on: bool) {
+        self.control.enabled = on;
+        if on {
+            let face = self
+                .doc
+                .face
+                .as_ref()
+                .map(|f| (f, self.doc.face_generation));
+            self.control.ensure(face, self.doc.mapping.as_ref());
+            match &self.control.error {
+                Some(e) => self.status = (e.clone(), true),
+                None => self.info("Control points: drag one to key its offset at the playhead"),
+            }
+        }
+    }
+
     /// Draws one frame.
     pub fn ui(&mut self, ui: &mut Ui) {
         let ctx = ui.ctx().clone();
@@ -550,7 +595,9 @@ impl ViewerApp {
                 .face
                 .as_ref()
                 .map(|f| (f, self.doc.face_generation));
-            self.face_view.show(
+            self.control.ensure(face, self.doc.mapping.as_ref());
+            let control = self.control.frame(&self.doc.project.scene, t);
+            let drag = self.face_view.show(
                 ui,
                 FaceInput {
                     face,
@@ -561,8 +608,13 @@ impl ViewerApp {
                         format_time(t),
                         self.doc.project.scene.gamma.eval(t)
                     ),
+                    handles: self.control.enabled && control.is_some(),
+                    control,
                 },
             );
+            if let Some(d) = drag {
+                self.drag_control_point(d, t);
+            }
         });
         self.dialogs(&ctx);
         if self.show_help {
@@ -772,6 +824,10 @@ impl ViewerApp {
                 if ui.button("Reset camera").clicked() {
                     self.face_view.camera = Default::default();
                 }
+                let mut on = self.control.enabled;
+                if ui.checkbox(&mut on, "Control points").changed() {
+                    self.set_control_mode(on);
+                }
             });
             ui.menu_button("Help", |ui| {
                 if ui
@@ -840,6 +896,16 @@ impl ViewerApp {
             let changed = before.settings != self.doc.project.settings;
             if changed {
                 self.commit("Change playback settings", before);
+            }
+            let mut on = self.control.enabled;
+            if ui
+                .toggle_value(&mut on, "Control points")
+                .on_hover_text(
+                    "Show the mouth's control points; drag one to key its offset (ΔM) at the playhead",
+                )
+                .changed()
+            {
+                self.set_control_mode(on);
             }
             ui.separator();
             let t = self.playback.position();

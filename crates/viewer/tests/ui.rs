@@ -448,3 +448,80 @@ fn exports_track_weights_gltf_and_png_frames() {
     );
     assert!(!dir.join("frame_00003.png").exists());
 }
+
+#[test]
+fn control_point_drag_keys_an_offset_and_undo_removes_it() {
+    let fx = fixture(true);
+    let mut h = harness(&fx, &fx.project);
+    h.state_mut().playback.seek(0.52);
+    h.run_steps(2);
+    let before_img = h.render().expect("render");
+
+    h.get_by_label("Control points").click();
+    h.run_steps(2);
+    assert!(h.state().control.enabled);
+    assert!(h.state().control.error.is_none(), "{:?}", h.state().control.error);
+    let points = h.state().face_view.points.clone();
+    assert_eq!(points.len(), kuchipaku_viewer::control_mode::POINT_COUNT);
+    // The lowest handle on screen: on the lower lip.
+    let from = points
+        .iter()
+        .flatten()
+        .copied()
+        .max_by(|a, b| a.y.total_cmp(&b.y))
+        .expect("a point on screen");
+    assert!(
+        (200.0..800.0).contains(&from.x) && (60.0..400.0).contains(&from.y),
+        "the handles sit on the face: {from:?}"
+    );
+    drag(&mut h, from, from + Vec2::new(0.0, 30.0));
+
+    let app = h.state();
+    let tweaks = &app.doc.project.scene.control_tweaks;
+    assert_eq!(tweaks.len(), 1, "one point keyed: {tweaks:?}");
+    let (&j, curves) = tweaks.iter().next().expect("tweak");
+    let t = kuchipaku_viewer::edit::snap_to_frame(0.52, 60.0);
+    assert_eq!(curves[0].keys.len(), 1);
+    assert_eq!(curves[1].keys.len(), 1);
+    assert!((curves[1].keys[0].t - t).abs() < 1e-9, "keyed at the playhead");
+    assert!(curves[2].keys.is_empty(), "z stays");
+    // Down on screen is down in the face (−y), by a visible amount; sideways barely.
+    let (dx, dy) = (curves[0].keys[0].value, curves[1].keys[0].value);
+    assert!(dy < 0.0 && dx.abs() < dy.abs() * 0.2, "offset ({dx}, {dy})");
+    assert_eq!(
+        app.history.undo_label(),
+        Some(format!("Move control point {j}").as_str())
+    );
+    assert!(app.doc.is_dirty());
+    // The camera did not orbit while the point was dragged.
+    assert_eq!(app.face_view.camera, Default::default());
+
+    // Hide the handles: the keyed offset still deforms the mouth.
+    h.get_by_label("Control points").click();
+    h.run_steps(3);
+    let after_img = h.render().expect("render");
+    let around = egui::Rect::from_center_size(from, Vec2::splat(80.0));
+    let d = region_diff(&before_img, &after_img, around);
+    assert!(d > 0.5, "the mouth did not move (mean diff {d})");
+    let far = egui::Rect::from_min_size(Pos2::new(320.0, 60.0), Vec2::new(80.0, 40.0));
+    assert!(
+        region_diff(&before_img, &after_img, far) < 0.2,
+        "only the mouth region changes"
+    );
+
+    // Saved in the project.
+    h.key_press_modifiers(Modifiers::COMMAND, Key::S);
+    h.run_steps(2);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&fx.project).expect("read")).expect("json");
+    let saved = &json["scene"]["control_tweaks"][j.to_string()];
+    assert_eq!(saved[1]["keys"].as_array().map(Vec::len), Some(1), "{json}");
+
+    // Undo removes it, and the face is back.
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run_steps(3);
+    assert!(h.state().doc.project.scene.control_tweaks.is_empty());
+    let undone_img = h.render().expect("render");
+    let d = region_diff(&before_img, &undone_img, around);
+    assert!(d < 0.2, "undo restores the mouth (mean diff {d})");
+}
