@@ -50,6 +50,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(v) = env("KP_LAG") {
         opts.lag_window_hz = v;
     }
+    if let Some(v) = env("KP_PERIODIC") {
+        opts.periodic_fit = v != 0.0;
+    }
+    if let Some(v) = env("KP_FASTRS") {
+        opts.fast_resample = v != 0.0;
+    }
     if let Some(v) = env("KP_BW") {
         opts.max_bandwidth_hz = v;
     }

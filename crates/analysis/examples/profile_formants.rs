@@ -24,11 +24,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     s.truncate(60 * 16000);
     let audio = Audio::new(s, 16000)?;
     let opts = FormantOptions::default();
-    let resample_t = Instant::now();
-    for _ in 0..runs {
-        let _ = audio.resampled(11000)?;
-    }
-    let resample_s = resample_t.elapsed().as_secs_f64() / runs as f64;
     let mut times: Vec<f64> = (0..runs)
         .map(|_| {
             let t = Instant::now();
@@ -43,10 +38,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         write_formants_csv(&frames, std::fs::File::create(path)?)?;
     }
     println!(
-        "analyze_formants: median {:.2} ms, min {:.2} ms; resample to 11 kHz alone {:.2} ms",
+        "analyze_formants: median {:.2} ms, min {:.2} ms",
         1e3 * times[runs / 2],
         1e3 * times[0],
-        1e3 * resample_s
     );
     Ok(())
 }

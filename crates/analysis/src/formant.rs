@@ -11,10 +11,13 @@
 //! ceiling is chosen per file from several candidates (FormantPath-style), the one whose tracks
 //! are smoothest and narrowest.
 
+mod harmonic;
+mod polyphase;
+
 use crate::audio::Audio;
 use crate::frame::{extract, frame_centre, frame_count, gaussian_window, pre_emphasize};
 use crate::lpc;
-use crate::roots::roots_from;
+use crate::roots::roots_warm;
 use crate::tracker::{Candidate, TrackerOptions, track};
 use crate::{Error, Result};
 use realfft::num_complex::Complex64;
@@ -58,6 +61,13 @@ pub struct FormantOptions {
     pub auto_ceiling: bool,
     /// Costs of the F1–F3 tracker.
     pub tracker: TrackerOptions,
+    /// Resample with a short polyphase filter, only around the frames above the silence gate
+    /// (see `formant/polyphase.rs`), instead of the general FFT resampler on the whole file.
+    pub fast_resample: bool,
+    /// Fit the all-pole model to the spectral envelope under the voice's harmonics rather than
+    /// to the harmonics themselves (see `formant/harmonic.rs`): the period is measured per
+    /// frame and the autocorrelation corrected for it. Autocorrelation method only.
+    pub periodic_fit: bool,
 }
 
 impl Default for FormantOptions {
@@ -74,6 +84,8 @@ impl Default for FormantOptions {
             silence_db: 45.0,
             auto_ceiling: false,
             tracker: TrackerOptions::default(),
+            fast_resample: true,
+            periodic_fit: false,
         }
     }
 }
@@ -135,39 +147,93 @@ pub(crate) struct CandidateAnalyser {
     fs: f64,
     order: usize,
     method: LpcMethod,
+    /// The kept part of the window (see [`WINDOW_FLOOR`]).
     window: Vec<f64>,
+    /// Where `window` starts in the full window of `full_len` points.
+    offset: usize,
+    full_len: usize,
     pre_emph_hz: f64,
     max_bw: f64,
     lag_window_hz: f64,
     ceiling: f64,
     buf: Vec<f64>,
-    /// The previous frame's roots: the start of the next search.
-    last_roots: Vec<Complex64>,
+    /// The previous frame's quadratic factors: the start of the next root search.
+    quads: Vec<(f64, f64)>,
+    periodic: bool,
+    /// The window's autocorrelation, normalised at lag 0, up to the longest period.
+    window_acf: Vec<f64>,
+    lag_range: (usize, usize),
 }
 
 impl CandidateAnalyser {
     pub fn new(fs: f64, opts: &FormantOptions) -> Self {
         let order = opts.order();
         let n = ((2.0 * opts.window_s * fs).round() as usize).max(order + 2);
+        let full = gaussian_window(n);
+        // Praat's window is 0 at its ends and below 1e-3 in its outer quarter: samples there
+        // weigh less than 1e-6 in the autocorrelation, so they are left out (a quarter of the
+        // work). `offset` is where the kept part starts in the full window.
+        let keep_from = full
+            .iter()
+            .position(|w| *w >= WINDOW_FLOOR)
+            .unwrap_or(0)
+            .min(n.saturating_sub(order + 2) / 2);
+        let window = full[keep_from..n - keep_from].to_vec();
+        let n = window.len();
         Self {
             fs,
             order,
             method: opts.method,
-            window: gaussian_window(n),
+            offset: keep_from,
+            full_len: full.len(),
+            window,
             pre_emph_hz: opts.pre_emphasis_hz,
             max_bw: opts.max_bandwidth_hz,
             lag_window_hz: opts.lag_window_hz,
             ceiling: fs / 2.0,
             buf: vec![0.0; n],
-            last_roots: Vec::new(),
+            quads: Vec::new(),
+            periodic: opts.periodic_fit && opts.method == LpcMethod::Autocorrelation,
+            window_acf: Vec::new(),
+            lag_range: (
+                ((fs / MAX_F0_HZ).floor() as usize).max(2),
+                (fs / MIN_F0_HZ).ceil() as usize,
+            ),
         }
+        .with_window_acf()
+    }
+
+    fn with_window_acf(mut self) -> Self {
+        if self.periodic {
+            let w = &self.window;
+            let r0: f64 = w.iter().map(|v| v * v).sum();
+            self.window_acf = (0..=self.lag_range.1 + 2)
+                .map(|k| {
+                    if k >= w.len() {
+                        return 0.0;
+                    }
+                    w[..w.len() - k]
+                        .iter()
+                        .zip(&w[k..])
+                        .map(|(a, b)| a * b)
+                        .sum::<f64>()
+                        / r0
+                })
+                .collect();
+        }
+        self
+    }
+
+    /// The samples a frame centred at 0 reads: `lo..hi`.
+    fn span(&self) -> (isize, isize) {
+        let lo = self.offset as isize - (self.full_len / 2) as isize;
+        (lo, lo + self.window.len() as isize)
     }
 
     /// Candidates of the frame centred at sample `centre` of `x` (sorted by frequency).
     pub fn candidates(&mut self, x: &[f32], centre: isize, out: &mut Vec<Candidate>) {
         out.clear();
-        let n = self.window.len();
-        let start = centre - (n / 2) as isize;
+        let start = centre - (self.full_len / 2) as isize + self.offset as isize;
         extract(x, start, &mut self.buf);
         let prev = if start > 0 {
             f64::from(x[(start - 1) as usize])
@@ -180,17 +246,48 @@ impl CandidateAnalyser {
         }
         let model = match self.method {
             LpcMethod::Burg => lpc::burg(&self.buf, self.order),
+            LpcMethod::Autocorrelation if self.periodic => {
+                let mut r = lpc::autocorrelation(&self.buf, self.order);
+                r[0] *= 1.0 + 1e-9;
+                let (lo, hi) = self.lag_range;
+                // The period from the prediction residual: whitened, its peaks stand out from
+                // the formant ringing.
+                let first = lpc::levinson(&r);
+                let res: Vec<f64> = match &first {
+                    Some(m) => (0..self.buf.len())
+                        .map(|i| {
+                            let mut e = self.buf[i];
+                            for j in 1..m.a.len().min(i + 1) {
+                                e += m.a[j] * self.buf[i - j];
+                            }
+                            e
+                        })
+                        .collect(),
+                    None => self.buf.clone(),
+                };
+                match harmonic::period(&res, &self.window_acf, lo, hi) {
+                    Some(t0) => harmonic::periodic_lpc(&r, t0, PERIODIC_ITERATIONS),
+                    None => lpc::levinson(&r),
+                }
+            }
             LpcMethod::Autocorrelation => {
                 lpc::autocorrelation_lpc_lag(&self.buf, self.order, self.lag_window_hz, self.fs)
             }
         };
         let Some(model) = model else { return };
-        let init = (!self.last_roots.is_empty()).then_some(self.last_roots.as_slice());
-        let z = roots_from(&model.a, init);
+        let z = roots_warm(&model.a, &mut self.quads);
         poles_to_candidates(&z, self.fs, 50.0, self.ceiling - 50.0, self.max_bw, out);
-        self.last_roots = z;
     }
 }
+
+/// Window values below this (relative to its peak of 1) are left out of the analysis.
+const WINDOW_FLOOR: f64 = 1e-3;
+
+/// Voice range searched for the period of a frame (Hz).
+const MIN_F0_HZ: f64 = 70.0;
+const MAX_F0_HZ: f64 = 500.0;
+/// DAP iterations: the error hardly changes after five (measured on the synthetic vowels).
+const PERIODIC_ITERATIONS: usize = 5;
 
 /// Formant candidates from the roots of an inverse filter at rate `fs`.
 pub(crate) fn poles_to_candidates(
@@ -216,48 +313,77 @@ pub(crate) fn poles_to_candidates(
             out.push(Candidate { f, b });
         }
     }
-    out.sort_by(|p, q| p.f.total_cmp(&q.f));
+    out.sort_unstable_by(|p, q| p.f.total_cmp(&q.f));
 }
 
-/// RMS level in dB of `len` samples centred at `centre`.
-pub(crate) fn loudness_db(x: &[f32], centre: isize, len: usize) -> f32 {
-    let start = (centre - (len / 2) as isize).max(0) as usize;
-    let end = ((centre + (len - len / 2) as isize).max(0) as usize).min(x.len());
-    if end <= start {
-        return -120.0;
-    }
-    let ms: f64 = x[start..end]
-        .iter()
-        .map(|v| f64::from(*v).powi(2))
-        .sum::<f64>()
-        / len as f64;
-    (10.0 * ms.max(1e-12).log10()).max(-120.0) as f32
+/// RMS levels in dB of `len` samples centred at each of `centres`.
+pub(crate) fn loudness_db(x: &[f32], centres: impl Iterator<Item = isize>, len: usize) -> Vec<f32> {
+    centres
+        .map(|c| {
+            let start = (c - (len / 2) as isize).clamp(0, x.len() as isize) as usize;
+            let end = (c + (len - len / 2) as isize).clamp(0, x.len() as isize) as usize;
+            if end <= start {
+                return -120.0;
+            }
+            // Eight partial sums in f32 (fine for a level in dB), so it vectorises.
+            let mut acc = [0.0f32; 8];
+            let chunks = x[start..end].chunks_exact(8);
+            let tail: f32 = chunks.remainder().iter().map(|v| v * v).sum();
+            for ch in chunks {
+                for l in 0..8 {
+                    acc[l] += ch[l] * ch[l];
+                }
+            }
+            let ms = f64::from(acc.iter().sum::<f32>() + tail) / len as f64;
+            (10.0 * ms.max(1e-12).log10()).max(-120.0) as f32
+        })
+        .collect()
 }
 
 fn raw_frames(audio: &Audio, opts: &FormantOptions, ceiling: f64) -> Result<RawFrames> {
     let fs_out = (2.0 * ceiling).round() as u32;
-    let x = audio.resampled(fs_out)?;
     let fs = f64::from(fs_out);
+    let fs_in = f64::from(audio.sample_rate);
     let n = frame_count(audio.duration_s(), opts.step_s);
-    let mut an = CandidateAnalyser::new(fs, opts);
-    let eff = ((opts.window_s * fs).round() as usize).max(1);
-    let centre = |i: usize| (frame_centre(i, opts.step_s) * fs).round() as isize;
-    let loud: Vec<f32> = (0..n)
-        .map(|i| loudness_db(&x.samples, centre(i), eff))
-        .collect();
-    // The silence gate comes before the LPC, so silent frames cost nothing but their loudness.
+    // Loudness on the input signal: it does not need the resampled one, so the gate can come
+    // first and silent frames cost nothing but their loudness.
+    let eff_in = ((opts.window_s * fs_in).round() as usize).max(1);
+    let loud = loudness_db(
+        &audio.samples,
+        (0..n).map(|i| (frame_centre(i, opts.step_s) * fs_in).round() as isize),
+        eff_in,
+    );
     let max = loud.iter().copied().fold(-120.0f32, f32::max);
-    let candidates = loud
-        .iter()
-        .enumerate()
-        .map(|(i, &l)| {
+    let mut an = CandidateAnalyser::new(fs, opts);
+    let centre = |i: usize| (frame_centre(i, opts.step_s) * fs).round() as isize;
+    let poly = if opts.fast_resample && audio.sample_rate != fs_out {
+        polyphase::Polyphase::new(audio.sample_rate, fs_out, audio.samples.len())
+    } else {
+        None
+    };
+    let mut candidates = Vec::with_capacity(n);
+    if let Some(poly) = poly {
+        let mut x = polyphase::LazyResampled::new(poly, &audio.samples);
+        let (lo, hi) = an.span();
+        for (i, &l) in loud.iter().enumerate() {
+            let mut cands = Vec::new();
+            if !silent(l, max, opts.silence_db) {
+                let c = centre(i);
+                x.ensure(c + lo - 1, c + hi + 1);
+                an.candidates(&x.samples, c, &mut cands);
+            }
+            candidates.push(cands);
+        }
+    } else {
+        let x = audio.resampled(fs_out)?;
+        for (i, &l) in loud.iter().enumerate() {
             let mut cands = Vec::new();
             if !silent(l, max, opts.silence_db) {
                 an.candidates(&x.samples, centre(i), &mut cands);
             }
-            cands
-        })
-        .collect();
+            candidates.push(cands);
+        }
+    }
     Ok(RawFrames {
         candidates,
         loudness_db: loud,

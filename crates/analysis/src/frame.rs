@@ -41,6 +41,14 @@ pub fn hann_window(n: usize) -> Vec<f64> {
 
 /// Copies `len` samples starting at `start` (may be negative or run past the end: zeros).
 pub fn extract(samples: &[f32], start: isize, out: &mut [f64]) {
+    if start >= 0 && start as usize + out.len() <= samples.len() {
+        let s = start as usize;
+        let n = out.len();
+        for (o, v) in out.iter_mut().zip(&samples[s..s + n]) {
+            *o = f64::from(*v);
+        }
+        return;
+    }
     for (k, o) in out.iter_mut().enumerate() {
         let i = start + k as isize;
         *o = if i >= 0 && (i as usize) < samples.len() {

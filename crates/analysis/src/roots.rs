@@ -259,11 +259,7 @@ type Partial = (Vec<Complex64>, Vec<bool>);
 /// (and their conjugates) are handed on as done, the others at their start.
 fn newton_from(c: &[f64], init: &[Complex64]) -> std::result::Result<Vec<Complex64>, Partial> {
     let n = c.len() - 1;
-    let half: Vec<Complex64> = init
-        .iter()
-        .copied()
-        .filter(|z| z.im > 0.0 || z.im == 0.0)
-        .collect();
+    let half: Vec<Complex64> = init.iter().copied().filter(|z| z.im >= 0.0).collect();
     let weight = |z: &Complex64| if z.im > 0.0 { 2 } else { 1 };
     if half.iter().map(weight).sum::<usize>() != n {
         return Err((init.to_vec(), vec![false; n]));
@@ -327,4 +323,220 @@ fn newton_from(c: &[f64], init: &[Complex64]) -> std::result::Result<Vec<Complex
         }
     }
     Err((z, done))
+}
+
+/// All roots of a real polynomial (highest power first, as [`roots`]) by Bairstow's method,
+/// warm-started from `quads`, the quadratic factors `z² + u·z + v` of the previous call, which
+/// are replaced by this polynomial's. Bairstow works in real arithmetic on quadratic factors,
+/// so two real poles turning into a conjugate pair between frames (which stalls a per-root
+/// Newton) is no event for it, and each step costs a few multiply-adds per coefficient.
+/// Without a usable start, or when an iteration does not converge, [`roots_from`] finds the
+/// roots and the factors are rebuilt from them.
+pub fn roots_warm(c: &[f64], quads: &mut Vec<(f64, f64)>) -> Vec<Complex64> {
+    let start = c.iter().position(|v| *v != 0.0).unwrap_or(c.len());
+    let c = &c[start..];
+    let n = c.len().saturating_sub(1);
+    if n < 3 || c.iter().any(|v| !v.is_finite()) {
+        quads.clear();
+        return roots(c);
+    }
+    if quads.len() == n / 2
+        && let Some(z) = bairstow_all(c, quads)
+    {
+        return z;
+    }
+    let z = roots_from(c, None);
+    *quads = factors_of(&z);
+    if quads.len() != n / 2 {
+        quads.clear();
+    }
+    z
+}
+
+/// Quadratic factors of a root set: conjugate pairs, then the real roots in adjacent pairs (an
+/// odd one out is left for the linear factor).
+fn factors_of(z: &[Complex64]) -> Vec<(f64, f64)> {
+    let mut q: Vec<(f64, f64)> = z
+        .iter()
+        .filter(|r| r.im > 0.0)
+        .map(|r| (-2.0 * r.re, r.norm_sqr()))
+        .collect();
+    let mut real: Vec<f64> = z.iter().filter(|r| r.im == 0.0).map(|r| r.re).collect();
+    real.sort_by(f64::total_cmp);
+    for p in real.chunks_exact(2) {
+        q.push((-(p[0] + p[1]), p[0] * p[1]));
+    }
+    q
+}
+
+/// Largest degree [`bairstow_all`] handles in its fixed-size scratch.
+const MAX_DEG: usize = 31;
+
+/// Bairstow with deflation from the factors `quads` (updated in place); `None` if a factor
+/// does not converge.
+fn bairstow_all(c: &[f64], quads: &mut [(f64, f64)]) -> Option<Vec<Complex64>> {
+    let n = c.len() - 1;
+    if n > MAX_DEG {
+        return None;
+    }
+    let lead = c[0];
+    // Ascending coefficients, monic; deflated in place (`deg` shrinks by two per factor).
+    let mut a = [0.0f64; MAX_DEG + 1];
+    for (dst, v) in a.iter_mut().zip(c.iter().rev()) {
+        *dst = v / lead;
+    }
+    let mut deg = n;
+    let mut out = Vec::with_capacity(n);
+    let nq = quads.len();
+    for (qi, q) in quads.iter_mut().enumerate() {
+        if qi + 1 == nq && deg == 2 {
+            *q = (a[1] / a[2], a[0] / a[2]);
+        } else {
+            *q = bairstow(&mut a, deg, q.0, q.1)?;
+            deg -= 2;
+        }
+        quadratic(q.0, q.1, &mut out);
+    }
+    if deg == 1 {
+        out.push(Complex64::new(-a[0] / a[1], 0.0));
+    }
+    if out.len() != n {
+        return None;
+    }
+    // One Newton step on the undeflated polynomial removes the deflation error (real roots
+    // and lower-half conjugates are no formants: they keep their deflated value).
+    for r in &mut out {
+        if r.im.abs() < 1e-10 * r.re.abs().max(1e-300) {
+            r.im = 0.0;
+        } else if r.im > 0.0 {
+            let (v, d) = horner1(c, *r);
+            let step = v / d;
+            if step.re.is_finite() && step.im.is_finite() && step.l1_norm() < 1e-3 {
+                *r -= step;
+            }
+        }
+    }
+    for i in 0..out.len() {
+        if out[i].im < 0.0 && i > 0 && out[i - 1].im > 0.0 {
+            out[i] = out[i - 1].conj();
+        }
+    }
+    Some(out)
+}
+
+/// Bairstow iterations for the factor `z² + u·z + v` of the polynomial with ascending
+/// coefficients `a[..=deg]` (degree ≥ 3). Returns the factor and leaves the quotient in
+/// `a[..=deg − 2]`.
+fn bairstow(a: &mut [f64; MAX_DEG + 1], deg: usize, mut u: f64, mut v: f64) -> Option<(f64, f64)> {
+    let n = deg;
+    let mut b = [0.0f64; MAX_DEG + 1];
+    let mut f = [0.0f64; MAX_DEG + 1];
+    BC.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    for _ in 0..30 {
+        BI.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        // b: quotient by the quadratic; (c, d): the remainder c·z + d.
+        b[n] = 0.0;
+        b[n - 1] = 0.0;
+        for i in (0..n - 1).rev() {
+            b[i] = a[i + 2] - u * b[i + 1] - v * b[i + 2];
+        }
+        let c = a[1] - u * b[0] - v * b[1];
+        let d = a[0] - v * b[0];
+        f[n] = 0.0;
+        f[n - 1] = 0.0;
+        for i in (0..n - 1).rev() {
+            f[i] = b[i + 2] - u * f[i + 1] - v * f[i + 2];
+        }
+        let g = b[1] - u * f[0] - v * f[1];
+        let h = b[0] - v * f[0];
+        let det = v * g * g + h * (h - u * g);
+        if !(det.is_finite() && det != 0.0) {
+            return None;
+        }
+        let du = (-h * c + g * d) / det;
+        let dv = (-g * v * c + (g * u - h) * d) / det;
+        u -= du;
+        v -= dv;
+        if !(u.is_finite() && v.is_finite()) {
+            return None;
+        }
+        // Quadratic convergence: after a step this small the error is about 1e-12; the final
+        // Newton polish on the full polynomial takes care of the rest.
+        if du.abs() + dv.abs() < 1e-6 * (1.0 + u.abs() + v.abs()) {
+            for i in (0..n - 1).rev() {
+                b[i] = a[i + 2] - u * b[i + 1] - v * b[i + 2];
+            }
+            a[..n - 1].copy_from_slice(&b[..n - 1]);
+            a[n - 1..=n].fill(0.0);
+            return Some((u, v));
+        }
+    }
+    None
+}
+pub static BC: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+pub static BI: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn key(z: &Complex64) -> (i64, i64) {
+        ((z.re * 1e6).round() as i64, (z.im * 1e6).round() as i64)
+    }
+
+    fn poly_of(z: &[Complex64]) -> Vec<f64> {
+        let mut c = vec![Complex64::new(1.0, 0.0)];
+        for r in z {
+            let mut next = vec![Complex64::new(0.0, 0.0); c.len() + 1];
+            for (i, v) in c.iter().enumerate() {
+                next[i] += v;
+                next[i + 1] -= v * r;
+            }
+            c = next;
+        }
+        c.iter().map(|v| v.re).collect()
+    }
+
+    fn pairs(spec: &[(f64, f64)], real: &[f64]) -> Vec<Complex64> {
+        let mut z = Vec::new();
+        for &(r, th) in spec {
+            let p = Complex64::from_polar(r, th);
+            z.push(p);
+            z.push(p.conj());
+        }
+        z.extend(real.iter().map(|v| Complex64::new(*v, 0.0)));
+        z
+    }
+
+    fn assert_same(mut got: Vec<Complex64>, mut want: Vec<Complex64>) {
+        got.sort_by_key(key);
+        want.sort_by_key(key);
+        assert_eq!(got.len(), want.len(), "{got:?}");
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - w).norm() < 1e-8, "{got:?} vs {want:?}");
+        }
+    }
+
+    #[test]
+    fn warm_bairstow_follows_moving_roots_and_real_pairs_turning_complex() {
+        let mut quads = Vec::new();
+        // Frame 1: four pairs and two real roots; frame 2: the poles moved and the real roots
+        // became a conjugate pair; frame 3 (odd degree): back to a cold start.
+        let frames = [
+            pairs(
+                &[(0.97, 0.3), (0.95, 0.9), (0.9, 1.6), (0.85, 2.4)],
+                &[0.6, -0.5],
+            ),
+            pairs(
+                &[(0.96, 0.32), (0.95, 0.85), (0.92, 1.65), (0.86, 2.3), (0.5, 0.1)],
+                &[],
+            ),
+            pairs(&[(0.96, 0.32), (0.95, 0.85)], &[0.3]),
+        ];
+        for want in frames {
+            let got = roots_warm(&poly_of(&want), &mut quads);
+            assert_same(got, want);
+        }
+        assert!(roots_warm(&[1.0, f64::NAN, 2.0, 1.0], &mut quads).is_empty());
+    }
 }

@@ -56,6 +56,17 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
     }
     let tables: Vec<Vec<[u8; 3]>> = (0..=MAX_CANDS).map(states_for).collect();
     let states = |t: usize| &tables[frames[t].len().min(MAX_CANDS)];
+    // lookup[k][code(state)]: the index of a state in table k, or NONE.
+    let lookup: Vec<[u8; 216]> = tables
+        .iter()
+        .map(|tab| {
+            let mut l = [NONE; 216];
+            for (i, st) in tab.iter().enumerate() {
+                l[code(st)] = i as u8;
+            }
+            l
+        })
+        .collect();
     // Back pointers of all frames in one buffer (at most 26 states per frame fit a u8).
     let mut offsets = Vec::with_capacity(n + 1);
     let mut back: Vec<u8> = Vec::with_capacity(n * 8);
@@ -66,8 +77,8 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
     offsets.push(0);
     back.resize(cost.len(), 0);
     let mut new_cost = Vec::new();
-    let mut order: Vec<u8> = Vec::new();
     let mut prev_idx: Vec<[usize; 3]> = Vec::new();
+    let mut order: Vec<u8> = Vec::new();
     let mut trans = [0.0; (MAX_CANDS + 1) * (MAX_CANDS + 1)];
     let mut log_prev = [0.0; MAX_CANDS];
     let mut log_cur = [0.0; MAX_CANDS];
@@ -94,26 +105,52 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
         }
         let idx = |s: u8, k: usize| if s == MISSING { k - 1 } else { usize::from(s) };
         let prev_states = states(t - 1);
+        let prev_k = cp.len().min(MAX_CANDS);
         prev_idx.clear();
-        prev_idx.extend(
-            prev_states
-                .iter()
-                .map(|ps| [idx(ps[0], kp) * kc, idx(ps[1], kp) * kc, idx(ps[2], kp) * kc]),
-        );
-        // Previous states by increasing cost: transition costs are never negative, so once a
-        // state's own cost reaches the best total so far, no later one can win (exact pruning).
+        prev_idx.extend(prev_states.iter().map(|ps| {
+            [
+                idx(ps[0], kp) * kc,
+                idx(ps[1], kp) * kc,
+                idx(ps[2], kp) * kc,
+            ]
+        }));
+        // The cheapest previous states first: transition costs are never negative, so once a
+        // state's own cost reaches the best total so far, no costlier one can win (exact
+        // pruning, usually after two or three states). Only the HEAD cheapest of the up to 56
+        // states are sorted; the rest are scanned only when those did not settle it.
         order.clear();
         order.extend(0..prev_states.len() as u8);
-        order.sort_by(|a, b| cost[usize::from(*a)].total_cmp(&cost[usize::from(*b)]));
+        let by_cost = |a: &u8, b: &u8| cost[usize::from(*a)].total_cmp(&cost[usize::from(*b)]);
+        let head = HEAD.min(order.len());
+        if order.len() > head {
+            order.select_nth_unstable_by(head - 1, by_cost);
+        }
+        order[..head].sort_unstable_by(by_cost);
         new_cost.clear();
         for st in states(t) {
             let cur = [idx(st[0], kc), idx(st[1], kc), idx(st[2], kc)];
-            let mut best = f64::INFINITY;
-            let mut arg = 0u8;
-            for &pi in &order {
+            // The same assignment in the previous frame usually costs least to move from: it
+            // gives the first bound.
+            let (mut best, mut arg) = match lookup[prev_k][code(st)] {
+                NONE => (f64::INFINITY, 0u8),
+                same => {
+                    let p = usize::from(same);
+                    let pj = &prev_idx[p];
+                    (
+                        cost[p]
+                            + trans[pj[0] + cur[0]]
+                            + trans[pj[1] + cur[1]]
+                            + trans[pj[2] + cur[2]],
+                        same,
+                    )
+                }
+            };
+            let mut settled = false;
+            for &pi in &order[..head] {
                 let p = usize::from(pi);
                 let base = cost[p];
                 if base >= best {
+                    settled = true;
                     break;
                 }
                 let pj = &prev_idx[p];
@@ -121,6 +158,24 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
                 if c < best {
                     best = c;
                     arg = pi;
+                }
+            }
+            if !settled {
+                for &pi in &order[head..] {
+                    let p = usize::from(pi);
+                    let base = cost[p];
+                    if base >= best {
+                        continue;
+                    }
+                    let pj = &prev_idx[p];
+                    let c = base
+                        + trans[pj[0] + cur[0]]
+                        + trans[pj[1] + cur[1]]
+                        + trans[pj[2] + cur[2]];
+                    if c < best {
+                        best = c;
+                        arg = pi;
+                    }
                 }
             }
             new_cost.push(best + local_cost(cc, st, opts));
@@ -144,6 +199,16 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
         s = usize::from(back[offsets[t] + s]);
     }
     out
+}
+
+const NONE: u8 = u8::MAX;
+/// Previous states sorted per frame for the pruned Viterbi step.
+const HEAD: usize = 8;
+
+/// A state as an index into a 6×6×6 table (missing = 5).
+fn code(st: &[u8; 3]) -> usize {
+    let c = |v: u8| if v == MISSING { 5 } else { usize::from(v) };
+    c(st[0]) * 36 + c(st[1]) * 6 + c(st[2])
 }
 
 /// All assignments of increasing candidate indices (or missing) to three tracks.

@@ -1,25 +1,30 @@
 //! Reading glTF accessors into floats or indices, with every offset, stride, count and sparse
 //! index bounds-checked against the buffers (no panics, no huge allocations on lying headers).
 
-use crate::document::{Accessor, Document};
+use crate::document::Document;
 use crate::error::Result;
+use gltf::json::accessor::{Accessor, GenericComponentType, IndexComponentType};
+use gltf::json::validation::Checked;
 
 /// More elements than this in one accessor is treated as corrupt (16M vertices × 4 components).
 const MAX_ELEMENTS: u64 = 1 << 24;
 /// Most floats an accessor without a bufferView may expand to (64 MB).
 const MAX_UNBACKED_VALUES: u64 = 1 << 24;
 
-pub(crate) fn components(kind: &str) -> Option<usize> {
-    Some(match kind {
-        "SCALAR" => 1,
-        "VEC2" => 2,
-        "VEC3" => 3,
-        "VEC4" => 4,
-        "MAT2" => 4,
-        "MAT3" => 9,
-        "MAT4" => 16,
-        _ => return None,
-    })
+/// The accessor's element width, or `None` for a type the typed model did not recognise.
+fn components(a: &Accessor) -> Option<usize> {
+    match a.type_ {
+        Checked::Valid(t) => Some(t.multiplicity()),
+        Checked::Invalid => None,
+    }
+}
+
+/// The accessor's componentType as its GL enum, or `None` when unrecognised.
+fn component_type(a: &Accessor) -> Option<u32> {
+    match a.component_type {
+        Checked::Valid(GenericComponentType(c)) => Some(c.as_gl_enum()),
+        Checked::Invalid => None,
+    }
 }
 
 fn component_size(ct: u32) -> Option<usize> {
@@ -62,18 +67,18 @@ fn view_bytes<'d>(
         .buffer_views
         .get(view)
         .ok_or_else(|| doc.err(format!("{what}: bufferView {view} does not exist")))?;
-    let buf = doc.buffers.get(v.buffer).ok_or_else(|| {
-        doc.err(format!(
-            "bufferView {view}: buffer {} does not exist",
-            v.buffer
-        ))
-    })?;
-    let view_end = v
-        .byte_offset
-        .checked_add(v.byte_length)
+    let buffer = v.buffer.value();
+    let buf = doc
+        .buffers
+        .get(buffer)
+        .ok_or_else(|| doc.err(format!("bufferView {view}: buffer {buffer} does not exist")))?;
+    let view_offset = v.byte_offset.map_or(0, |o| o.0);
+    let view_length = v.byte_length.0;
+    let view_end = view_offset
+        .checked_add(view_length)
         .filter(|&e| e <= buf.len() as u64)
         .ok_or_else(|| doc.err(format!("bufferView {view} runs past the end of its buffer")))?;
-    let stride = match v.byte_stride {
+    let stride = match v.byte_stride.map(|s| s.0 as u64) {
         Some(s) if allow_stride => {
             if s < elem as u64 || s > 252 {
                 return Err(doc.err(format!("bufferView {view}: byteStride {s} is invalid")));
@@ -89,12 +94,11 @@ fn view_bytes<'d>(
             .checked_mul(stride as u64)
             .and_then(|b| b.checked_add(elem as u64))
     };
-    let start = v.byte_offset.checked_add(offset);
+    let start = view_offset.checked_add(offset);
     let end = start.zip(needed).and_then(|(s, n)| s.checked_add(n));
     let (Some(start), Some(_)) = (start, end.filter(|&e| e <= view_end)) else {
         return Err(doc.err(format!(
-            "{what}: {count} elements at offset {offset} do not fit in bufferView {view} ({} bytes)",
-            v.byte_length
+            "{what}: {count} elements at offset {offset} do not fit in bufferView {view} ({view_length} bytes)"
         )));
     };
     Ok((&buf[start as usize..view_end as usize], stride))
@@ -109,86 +113,80 @@ pub(crate) fn read_f32(doc: &Document, index: usize) -> Result<(Vec<f32>, usize)
         .get(index)
         .ok_or_else(|| doc.err(format!("accessor {index} does not exist")))?;
     let what = format!("accessor {index}");
-    let n =
-        components(&a.kind).ok_or_else(|| doc.err(format!("{what}: unknown type {:?}", a.kind)))?;
-    let cs = component_size(a.component_type).ok_or_else(|| {
-        doc.err(format!(
-            "{what}: unknown componentType {}",
-            a.component_type
-        ))
-    })?;
-    if a.count > MAX_ELEMENTS {
-        return Err(doc.err(format!("{what}: count {} is absurdly large", a.count)));
+    let n = components(a).ok_or_else(|| doc.err(format!("{what}: unknown type")))?;
+    let ct = component_type(a).ok_or_else(|| doc.err(format!("{what}: unknown componentType")))?;
+    let cs = component_size(ct).unwrap_or(4);
+    let a_count = a.count.0;
+    let byte_offset = a.byte_offset.map_or(0, |o| o.0);
+    if a_count > MAX_ELEMENTS {
+        return Err(doc.err(format!("{what}: count {a_count} is absurdly large")));
     }
     // Data-backed accessors are bounded by the file's size; one without a bufferView (all zeros
     // plus sparse values) is not, so cap what it may make us allocate.
-    if a.buffer_view.is_none() && a.count * n as u64 > MAX_UNBACKED_VALUES {
+    if a.buffer_view.is_none() && a_count * n as u64 > MAX_UNBACKED_VALUES {
         return Err(doc.err(format!(
-            "{what}: count {} without a bufferView is absurdly large",
-            a.count
+            "{what}: count {a_count} without a bufferView is absurdly large"
         )));
     }
-    let count = a.count as usize;
+    let count = a_count as usize;
     let elem = cs * n;
     let mut out = vec![0.0f32; count * n];
     if let Some(view) = a.buffer_view {
-        let (bytes, stride) = view_bytes(doc, &what, view, a.byte_offset, a.count, elem, true)?;
+        let (bytes, stride) =
+            view_bytes(doc, &what, view.value(), byte_offset, a_count, elem, true)?;
         for i in 0..count {
             for c in 0..n {
                 let at = i * stride + c * cs;
-                out[i * n + c] = decode(a.component_type, a.normalized, &bytes[at..at + cs]);
+                out[i * n + c] = decode(ct, a.normalized, &bytes[at..at + cs]);
             }
         }
     }
     if let Some(sp) = &a.sparse {
-        if sp.count > a.count {
+        let sp_count = sp.count.0;
+        if sp_count > a_count {
             return Err(doc.err(format!(
-                "{what}: sparse count {} exceeds the accessor count {}",
-                sp.count, a.count
+                "{what}: sparse count {sp_count} exceeds the accessor count {a_count}"
             )));
         }
         let ics = match sp.indices.component_type {
-            5121 => 1,
-            5123 => 2,
-            5125 => 4,
-            t => {
-                return Err(doc.err(format!("{what}: sparse index componentType {t}")));
+            Checked::Valid(IndexComponentType(c)) => c.size(),
+            Checked::Invalid => {
+                return Err(doc.err(format!("{what}: unknown sparse index componentType")));
             }
         };
         let (ib, _) = view_bytes(
             doc,
             &what,
-            sp.indices.buffer_view,
-            sp.indices.byte_offset,
-            sp.count,
+            sp.indices.buffer_view.value(),
+            sp.indices.byte_offset.0,
+            sp_count,
             ics,
             false,
         )?;
         let (vb, _) = view_bytes(
             doc,
             &what,
-            sp.values.buffer_view,
-            sp.values.byte_offset,
-            sp.count,
+            sp.values.buffer_view.value(),
+            sp.values.byte_offset.0,
+            sp_count,
             elem,
             false,
         )?;
-        for s in 0..sp.count as usize {
+        for s in 0..sp_count as usize {
             let raw = &ib[s * ics..s * ics + ics];
             let vi = match ics {
                 1 => u64::from(raw[0]),
                 2 => u64::from(u16::from_le_bytes([raw[0], raw[1]])),
                 _ => u64::from(u32::from_le_bytes([raw[0], raw[1], raw[2], raw[3]])),
             };
-            if vi >= a.count {
+            if vi >= a_count {
                 return Err(doc.err(format!(
-                    "{what}: sparse index {vi} is out of range (count {})",
-                    a.count
+                    "{what}: sparse index {vi} is out of range (count {a_count})"
                 )));
             }
             for c in 0..n {
                 let at = s * elem + c * cs;
-                out[vi as usize * n + c] = decode(a.component_type, a.normalized, &vb[at..at + cs]);
+                out[vi as usize * n + c] = decode(ct, a.normalized, &vb[at..at + cs]);
             }
         }
     }
@@ -219,12 +217,18 @@ pub(crate) fn read_indices(doc: &Document, index: usize) -> Result<Vec<u32>> {
         .accessors
         .get(index)
         .ok_or_else(|| doc.err(format!("index accessor {index} does not exist")))?;
-    if a.kind != "SCALAR" || !matches!(a.component_type, 5121 | 5123 | 5125) || a.normalized {
+    let ct = component_type(a);
+    if components(a) != Some(1) || !matches!(ct, Some(5121 | 5123 | 5125)) || a.normalized {
         return Err(Error::unsupported(
             &doc.path,
             format!(
-                "index accessor {index} is {} {} (need unsigned integer SCALAR)",
-                a.kind, a.component_type
+                "index accessor {index} is {}{} {} (need unsigned integer SCALAR)",
+                if a.normalized { "normalized " } else { "" },
+                match a.type_ {
+                    Checked::Valid(t) => format!("{} components", t.multiplicity()),
+                    Checked::Invalid => "unknown type".to_owned(),
+                },
+                ct.map_or_else(|| "unknown componentType".to_owned(), |c| c.to_string()),
             ),
         ));
     }
@@ -233,16 +237,17 @@ pub(crate) fn read_indices(doc: &Document, index: usize) -> Result<Vec<u32>> {
         let (v, _) = read_f32(doc, index)?;
         return Ok(v.into_iter().map(|x| x as u32).collect());
     }
-    if a.count > MAX_ELEMENTS * 4 {
+    let count = a.count.0;
+    if count > MAX_ELEMENTS * 4 {
         return Err(doc.err(format!(
-            "index accessor {index}: count {} is absurdly large",
-            a.count
+            "index accessor {index}: count {count} is absurdly large"
         )));
     }
-    let cs = component_size(a.component_type).unwrap_or(4);
-    let view = a.buffer_view.unwrap_or(0);
-    let (bytes, _) = view_bytes(doc, "indices", view, a.byte_offset, a.count, cs, false)?;
-    Ok((0..a.count as usize)
+    let cs = ct.and_then(component_size).unwrap_or(4);
+    let view = a.buffer_view.map_or(0, |v| v.value());
+    let offset = a.byte_offset.map_or(0, |o| o.0);
+    let (bytes, _) = view_bytes(doc, "indices", view, offset, count, cs, false)?;
+    Ok((0..count as usize)
         .map(|i| {
             let b = &bytes[i * cs..i * cs + cs];
             match cs {

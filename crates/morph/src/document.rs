@@ -1,148 +1,26 @@
-//! A glTF file parsed into the few JSON objects this crate reads, with every buffer resolved
-//! (GLB BIN chunk, `data:` URI or a file beside it) and checked against its declared length.
+//! A glTF file parsed by the `gltf` crate (GLB container and typed JSON, without its
+//! validation), with every buffer resolved (GLB BIN chunk, `data:` URI or a file beside it) and
+//! checked against its declared length.
+//!
+//! The typed document is used as it comes from serde: indices, counts and offsets in it are
+//! whatever the file says, so every reader in this crate checks them itself (`accessor.rs`,
+//! `face.rs`) instead of going through `gltf`'s wrapper API, which assumes a validated file.
 
 use crate::error::{Error, Result};
-use serde::Deserialize;
-use serde_json::Value;
-use std::collections::BTreeMap;
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
 /// Largest buffer or file this crate will read (a header claiming more is treated as corrupt).
 pub(crate) const MAX_BYTES: u64 = 1 << 31;
 
-#[derive(Debug, Clone, Deserialize, Default)]
-#[serde(rename_all = "camelCase")]
-pub(crate) struct Root {
-    #[serde(default)]
-    pub accessors: Vec<Accessor>,
-    #[serde(default)]
-    pub buffer_views: Vec<BufferView>,
-    #[serde(default)]
-    pub buffers: Vec<Buffer>,
-    #[serde(default)]
-    pub meshes: Vec<Mesh>,
-    #[serde(default)]
-    pub nodes: Vec<Node>,
-    #[serde(default)]
-    pub materials: Vec<Material>,
-    #[serde(default)]
-    pub extensions_required: Vec<String>,
-    #[serde(default)]
-    pub extensions: Option<Value>,
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub(crate) struct Accessor {
-    pub buffer_view: Option<usize>,
-    #[serde(default)]
-    pub byte_offset: u64,
-    pub component_type: u32,
-    #[serde(default)]
-    pub normalized: bool,
-    pub count: u64,
-    #[serde(rename = "type")]
-    pub kind: String,
-    pub sparse: Option<Sparse>,
-    pub name: Option<String>,
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub(crate) struct Sparse {
-    pub count: u64,
-    pub indices: SparseIndices,
-    pub values: SparseValues,
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub(crate) struct SparseIndices {
-    pub buffer_view: usize,
-    #[serde(default)]
-    pub byte_offset: u64,
-    pub component_type: u32,
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub(crate) struct SparseValues {
-    pub buffer_view: usize,
-    #[serde(default)]
-    pub byte_offset: u64,
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub(crate) struct BufferView {
-    pub buffer: usize,
-    #[serde(default)]
-    pub byte_offset: u64,
-    pub byte_length: u64,
-    pub byte_stride: Option<u64>,
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub(crate) struct Buffer {
-    pub uri: Option<String>,
-    pub byte_length: u64,
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub(crate) struct Mesh {
-    #[serde(default)]
-    pub primitives: Vec<MeshPrimitive>,
-    pub weights: Option<Vec<f32>>,
-    pub extras: Option<Value>,
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub(crate) struct MeshPrimitive {
-    #[serde(default)]
-    pub attributes: BTreeMap<String, usize>,
-    pub indices: Option<usize>,
-    pub material: Option<usize>,
-    pub mode: Option<u32>,
-    #[serde(default)]
-    pub targets: Vec<BTreeMap<String, usize>>,
-}
-
-#[derive(Debug, Clone, Deserialize, Default)]
-#[serde(rename_all = "camelCase")]
-pub(crate) struct Node {
-    pub mesh: Option<usize>,
-    #[serde(default)]
-    pub children: Vec<usize>,
-    pub matrix: Option<[f32; 16]>,
-    pub translation: Option<[f32; 3]>,
-    pub rotation: Option<[f32; 4]>,
-    pub scale: Option<[f32; 3]>,
-    pub weights: Option<Vec<f32>>,
-}
-
-#[derive(Debug, Clone, Deserialize, Default)]
-#[serde(rename_all = "camelCase")]
-pub(crate) struct Material {
-    pub pbr_metallic_roughness: Option<Pbr>,
-    pub name: Option<String>,
-}
-
-#[derive(Debug, Clone, Deserialize, Default)]
-#[serde(rename_all = "camelCase")]
-pub(crate) struct Pbr {
-    pub base_color_factor: Option<[f32; 4]>,
-}
-
 /// A parsed glTF/GLB file.
 #[derive(Debug, Clone)]
 pub(crate) struct Document {
     pub path: PathBuf,
-    /// The whole JSON, for the exporter (which keeps everything it does not touch).
-    pub json: Value,
-    pub root: Root,
+    /// The JSON text as in the file, for the exporter: it keeps everything it does not touch,
+    /// including what the typed model has no field for.
+    pub json: Vec<u8>,
+    pub root: gltf::json::Root,
     pub buffers: Vec<Vec<u8>>,
 }
 
@@ -168,13 +46,9 @@ impl Document {
         let (json_bytes, bin) = if bytes.starts_with(b"glTF") {
             split_glb(path, bytes)?
         } else {
-            (bytes, None)
+            (Cow::Borrowed(bytes), None)
         };
-        let json: Value = serde_json::from_slice(json_bytes).map_err(|source| Error::Json {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let root: Root = serde_json::from_value(json.clone()).map_err(|source| Error::Json {
+        let root = gltf::json::Root::from_slice(&json_bytes).map_err(|source| Error::Json {
             path: path.to_path_buf(),
             source,
         })?;
@@ -194,10 +68,11 @@ impl Document {
         }
         let mut buffers = Vec::with_capacity(root.buffers.len());
         for (i, b) in root.buffers.iter().enumerate() {
-            if b.byte_length > MAX_BYTES {
+            let byte_length = b.byte_length.0;
+            if byte_length > MAX_BYTES {
                 return Err(Error::invalid(
                     path,
-                    format!("buffer {i} claims {} bytes", b.byte_length),
+                    format!("buffer {i} claims {byte_length} bytes"),
                 ));
             }
             let data = match &b.uri {
@@ -208,7 +83,7 @@ impl Document {
                             format!("buffer {i} has no uri (only buffer 0 may use the GLB chunk)"),
                         ));
                     }
-                    bin.map(<[u8]>::to_vec).ok_or_else(|| {
+                    bin.as_deref().map(<[u8]>::to_vec).ok_or_else(|| {
                         Error::invalid(
                             path,
                             "buffer 0 has no uri and the file has no GLB BIN chunk",
@@ -236,26 +111,24 @@ impl Document {
                             )
                         })?
                         .len();
-                    if len < b.byte_length {
+                    if len < byte_length {
                         return Err(Error::invalid(
                             path,
                             format!(
-                                "buffer {i}: {} has {len} bytes, byteLength says {}",
+                                "buffer {i}: {} has {len} bytes, byteLength says {byte_length}",
                                 file.display(),
-                                b.byte_length
                             ),
                         ));
                     }
                     std::fs::read(&file).map_err(|e| Error::io(&file, e))?
                 }
             };
-            if (data.len() as u64) < b.byte_length {
+            if (data.len() as u64) < byte_length {
                 return Err(Error::invalid(
                     path,
                     format!(
-                        "buffer {i} has {} bytes, byteLength says {}",
+                        "buffer {i} has {} bytes, byteLength says {byte_length}",
                         data.len(),
-                        b.byte_length
                     ),
                 ));
             }
@@ -263,7 +136,7 @@ impl Document {
         }
         Ok(Self {
             path: path.to_path_buf(),
-            json,
+            json: json_bytes.into_owned(),
             root,
             buffers,
         })
@@ -279,8 +152,14 @@ fn read_u32(bytes: &[u8], at: usize) -> Option<u32> {
     Some(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
 }
 
-/// Splits a GLB into its JSON chunk and optional BIN chunk, checking every length.
-fn split_glb<'a>(path: &Path, bytes: &'a [u8]) -> Result<(&'a [u8], Option<&'a [u8]>)> {
+/// A GLB's JSON chunk and optional BIN chunk, borrowed from the file's bytes.
+type GlbChunks<'a> = (Cow<'a, [u8]>, Option<Cow<'a, [u8]>>);
+
+/// Splits a GLB into its JSON chunk and optional BIN chunk with `gltf::Glb`, after checking
+/// the header ourselves: `Glb::from_slice` subtracts the header size from the declared length
+/// unchecked, and its errors do not say which length was wrong.
+fn split_glb<'a>(path: &Path, bytes: &'a [u8]) -> Result<GlbChunks<'a>> {
+    use gltf::binary::{ChunkType, Error as GlbError};
     let bad = |what: &str| Error::invalid(path, format!("GLB: {what}"));
     let version = read_u32(bytes, 4).ok_or_else(|| bad("truncated header"))?;
     if version != 2 {
@@ -293,30 +172,31 @@ fn split_glb<'a>(path: &Path, bytes: &'a [u8]) -> Result<(&'a [u8], Option<&'a [
             bytes.len()
         )));
     }
-    let mut at = 12usize;
-    let mut json = None;
-    let mut bin = None;
-    while at + 8 <= total {
-        let len = read_u32(bytes, at).ok_or_else(|| bad("truncated chunk"))? as usize;
-        let kind = read_u32(bytes, at + 4).ok_or_else(|| bad("truncated chunk"))?;
-        let start = at + 8;
-        let end = start
-            .checked_add(len)
-            .filter(|&e| e <= total)
-            .ok_or_else(|| {
-                bad(&format!(
-                    "chunk claims {len} bytes past the end of the file"
-                ))
-            })?;
-        match kind {
-            0x4E4F_534A if json.is_none() => json = Some(&bytes[start..end]),
-            0x004E_4942 if bin.is_none() => bin = Some(&bytes[start..end]),
-            _ => {}
-        }
-        at = end;
+    if total < 12 {
+        return Err(bad(&format!(
+            "header claims {total} bytes, less than the header itself"
+        )));
     }
-    let json = json.ok_or_else(|| bad("no JSON chunk"))?;
-    Ok((json, bin))
+    let glb = gltf::Glb::from_slice(&bytes[..total]).map_err(|e| match e {
+        gltf::Error::Binary(GlbError::ChunkLength { ty, length, .. }) => {
+            let name = match ty {
+                ChunkType::Json => "JSON",
+                ChunkType::Bin => "BIN",
+            };
+            bad(&format!(
+                "{name} chunk claims {length} bytes past the end of the file"
+            ))
+        }
+        gltf::Error::Binary(GlbError::Io(_)) => bad("truncated chunk"),
+        gltf::Error::Binary(GlbError::ChunkType(ChunkType::Json)) => {
+            bad("a second JSON chunk where the BIN chunk belongs")
+        }
+        gltf::Error::Binary(GlbError::ChunkType(ChunkType::Bin)) => {
+            bad("the first chunk is BIN, it must be JSON")
+        }
+        other => bad(&other.to_string()),
+    })?;
+    Ok((glb.json, glb.bin))
 }
 
 fn percent_decode(uri: &str) -> String {

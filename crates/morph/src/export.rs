@@ -67,7 +67,13 @@ pub fn write_animated_gltf(
         }
     };
 
-    let mut json = doc.json.clone();
+    // The file's own JSON rather than `gltf::json::Root` serialised again: the typed model has
+    // no field for some of what a face carries (unknown properties, extras deep inside), and
+    // the exporter promises to keep everything it does not touch.
+    let mut json: Value = serde_json::from_slice(&doc.json).map_err(|source| Error::Json {
+        path: face_path.to_path_buf(),
+        source,
+    })?;
     let mut bin: Vec<u8> = Vec::new();
     let mut offsets = Vec::with_capacity(doc.buffers.len());
     for b in &doc.buffers {

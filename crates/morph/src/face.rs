@@ -5,6 +5,8 @@ use crate::accessor::{read_indices, read_vec};
 use crate::document::Document;
 use crate::error::{Error, Result};
 use glam::{Mat4, Quat, Vec3};
+use gltf::json::mesh::{MorphTarget, Semantic};
+use gltf::json::validation::Checked;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -159,7 +161,7 @@ impl Face {
             .meshes
             .iter()
             .enumerate()
-            .filter(|(_, m)| m.primitives.iter().any(|p| !p.targets.is_empty()))
+            .filter(|(_, m)| m.primitives.iter().any(|p| !targets_of(p).is_empty()))
             .map(|(i, _)| i)
             .collect();
         if morphed.is_empty() {
@@ -182,12 +184,12 @@ impl Face {
             })
             .unwrap_or(morphed[0]);
         let mesh = &root.meshes[mesh_index];
-        let n_targets = mesh.primitives[0].targets.len();
+        let n_targets = targets_of(&mesh.primitives[0]).len();
         for (pi, p) in mesh.primitives.iter().enumerate() {
-            if p.targets.len() != n_targets {
+            if targets_of(p).len() != n_targets {
                 return Err(doc.err(format!(
                     "mesh {mesh_index}: primitive {pi} has {} morph targets, primitive 0 has {n_targets}",
-                    p.targets.len()
+                    targets_of(p).len()
                 )));
             }
         }
@@ -197,14 +199,20 @@ impl Face {
         let mut first_vertex = 0u32;
         for (pi, p) in mesh.primitives.iter().enumerate() {
             let what = format!("mesh {mesh_index} primitive {pi}");
-            let pos_acc = *p
-                .attributes
-                .get("POSITION")
+            let pos_acc = attribute(p, Semantic::Positions)
                 .ok_or_else(|| doc.err(format!("{what} has no POSITION")))?;
             let positions = to_vec3(&read_vec(doc, pos_acc, 3, &format!("{what} POSITION"))?);
             let n = positions.len();
-            let mode = p.mode.unwrap_or(4);
-            let indices = match (p.indices, mode) {
+            let mode = match p.mode {
+                Checked::Valid(m) => m.as_gl_enum(),
+                Checked::Invalid => {
+                    return Err(Error::unsupported(
+                        &doc.path,
+                        format!("{what}: unknown mode"),
+                    ));
+                }
+            };
+            let indices = match (p.indices.map(|i| i.value()), mode) {
                 (_, 0..=3) => {
                     log::warn!(
                         "{}: {what}: points/lines are blended but not drawn",
@@ -227,17 +235,17 @@ impl Face {
                 0..=3 => Vec::new(),
                 m => return Err(Error::unsupported(&doc.path, format!("{what}: mode {m}"))),
             };
-            let normals = match p.attributes.get("NORMAL") {
-                Some(&a) => {
+            let normals = match attribute(p, Semantic::Normals) {
+                Some(a) => {
                     let v = to_vec3(&read_vec(doc, a, 3, &format!("{what} NORMAL"))?);
                     check_count(doc, &what, "NORMAL", v.len(), n)?;
                     v.into_iter().map(normalize_or_up).collect()
                 }
                 None => smooth_normals(&positions, &indices),
             };
-            for (k, t) in p.targets.iter().enumerate() {
-                let dp = match t.get("POSITION") {
-                    Some(&a) => {
+            for (k, t) in targets_of(p).iter().enumerate() {
+                let dp = match t.positions.map(|a| a.value()) {
+                    Some(a) => {
                         let v = to_vec3(&read_vec(
                             doc,
                             a,
@@ -249,8 +257,11 @@ impl Face {
                     }
                     None => None,
                 };
-                let dn = match (t.get("NORMAL"), p.attributes.contains_key("NORMAL")) {
-                    (Some(&a), true) => {
+                let dn = match (
+                    t.normals.map(|a| a.value()),
+                    attribute(p, Semantic::Normals).is_some(),
+                ) {
+                    (Some(a), true) => {
                         let v =
                             to_vec3(&read_vec(doc, a, 3, &format!("{what} target {k} NORMAL"))?);
                         check_count(doc, &what, "target NORMAL", v.len(), n)?;
@@ -271,15 +282,9 @@ impl Face {
             }
             let (base_color, material_name) = p
                 .material
-                .and_then(|m| root.materials.get(m))
+                .and_then(|m| root.materials.get(m.value()))
                 .map_or(([1.0; 4], None), |m| {
-                    (
-                        m.pbr_metallic_roughness
-                            .as_ref()
-                            .and_then(|p| p.base_color_factor)
-                            .unwrap_or([1.0; 4]),
-                        m.name.clone(),
-                    )
+                    (m.pbr_metallic_roughness.base_color_factor.0, m.name.clone())
                 });
             primitives.push(Primitive {
                 first_vertex,
@@ -314,7 +319,10 @@ impl Face {
             })
             .collect();
 
-        let node_index = root.nodes.iter().position(|n| n.mesh == Some(mesh_index));
+        let node_index = root
+            .nodes
+            .iter()
+            .position(|n| n.mesh.map(|m| m.value()) == Some(mesh_index));
         let mut default_weights = vec![0.0; n_targets];
         let chosen = node_index
             .and_then(|n| root.nodes[n].weights.clone())
@@ -552,9 +560,26 @@ pub(crate) fn smooth_normals(positions: &[[f32; 3]], indices: &[u32]) -> Vec<[f3
         .collect()
 }
 
+/// The primitive's morph targets (none when the file has no `targets`).
+fn targets_of(p: &gltf::json::mesh::Primitive) -> &[MorphTarget] {
+    p.targets.as_deref().unwrap_or(&[])
+}
+
+/// The accessor index of one of the primitive's attributes.
+fn attribute(p: &gltf::json::mesh::Primitive, semantic: Semantic) -> Option<usize> {
+    p.attributes
+        .get(&Checked::Valid(semantic))
+        .map(|a| a.value())
+}
+
 fn target_names(doc: &Document, mesh_index: usize, n: usize) -> Vec<String> {
     let mesh = &doc.root.meshes[mesh_index];
-    if let Some(Value::Array(names)) = mesh.extras.as_ref().and_then(|e| e.get("targetNames"))
+    // The typed model keeps `extras` as raw JSON text; only a valid `targetNames` is used.
+    let extras: Option<Value> = mesh
+        .extras
+        .as_ref()
+        .and_then(|raw| serde_json::from_str(raw.get()).ok());
+    if let Some(Value::Array(names)) = extras.as_ref().and_then(|e| e.get("targetNames"))
         && names.len() == n
         && names.iter().all(Value::is_string)
     {
@@ -563,12 +588,11 @@ fn target_names(doc: &Document, mesh_index: usize, n: usize) -> Vec<String> {
             .map(|v| v.as_str().unwrap_or_default().to_owned())
             .collect();
     }
-    let from_accessors: Vec<Option<String>> = mesh.primitives[0]
-        .targets
+    let from_accessors: Vec<Option<String>> = targets_of(&mesh.primitives[0])
         .iter()
         .map(|t| {
-            t.get("POSITION")
-                .and_then(|&a| doc.root.accessors.get(a))
+            t.positions
+                .and_then(|a| doc.root.accessors.get(a.value()))
                 .and_then(|a| a.name.clone())
         })
         .collect();
@@ -581,21 +605,27 @@ fn target_names(doc: &Document, mesh_index: usize, n: usize) -> Vec<String> {
         .collect()
 }
 
-fn local_matrix(node: &crate::document::Node) -> Mat4 {
+fn local_matrix(node: &gltf::json::Node) -> Mat4 {
     if let Some(m) = node.matrix {
         return Mat4::from_cols_array(&m);
     }
     let t = Vec3::from(node.translation.unwrap_or([0.0; 3]));
     let r = node
         .rotation
-        .map_or(Quat::IDENTITY, |q| Quat::from_array(q).normalize());
+        .map_or(Quat::IDENTITY, |q| Quat::from_array(q.0).normalize());
     let s = Vec3::from(node.scale.unwrap_or([1.0; 3]));
     Mat4::from_scale_rotation_translation(s, r, t)
 }
 
 fn world_matrix(doc: &Document, node: usize) -> Mat4 {
     let nodes = &doc.root.nodes;
-    let parent_of = |c: usize| nodes.iter().position(|n| n.children.contains(&c));
+    let parent_of = |c: usize| {
+        nodes.iter().position(|n| {
+            n.children
+                .as_deref()
+                .is_some_and(|ch| ch.iter().any(|i| i.value() == c))
+        })
+    };
     let mut m = local_matrix(&nodes[node]);
     let mut at = node;
     // Bounded walk: a malformed file may contain a cycle.
@@ -621,7 +651,8 @@ struct RawExpression {
 
 /// Expressions of VRM 1.0 (`VRMC_vrm`) or VRM 0.x (`VRM`), binds resolved to meshes.
 fn vrm_binds(doc: &Document) -> Vec<RawExpression> {
-    let Some(ext) = doc.root.extensions.as_ref() else {
+    // VRM is no extension the typed model knows: its JSON stays in `others`, as in the file.
+    let Some(ext) = doc.root.extensions.as_ref().map(|e| &e.others) else {
         return Vec::new();
     };
     let mut out = Vec::new();
@@ -638,7 +669,7 @@ fn vrm_binds(doc: &Document) -> Vec<RawExpression> {
                         bs.iter()
                             .filter_map(|b| {
                                 let node = b.get("node")?.as_u64()? as usize;
-                                let mesh = doc.root.nodes.get(node)?.mesh?;
+                                let mesh = doc.root.nodes.get(node)?.mesh?.value();
                                 let index = b.get("index")?.as_u64()? as usize;
                                 let w =
                                     b.get("weight").and_then(Value::as_f64).unwrap_or(1.0) as f32;

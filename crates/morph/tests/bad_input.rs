@@ -74,6 +74,28 @@ fn absurd_sizes() {
     assert!(m.contains("huge.glb") && m.contains("claims"), "{m}");
 }
 
+/// `gltf::Glb::from_slice` subtracts the 12-byte header from the declared length unchecked, and
+/// wants a JSON chunk first: both must come back as errors naming the file.
+#[test]
+fn glb_headers_shorter_than_themselves_and_misordered_chunks() {
+    for declared in [0u32, 4, 11] {
+        let mut glb = b"glTF".to_vec();
+        glb.extend(2u32.to_le_bytes());
+        glb.extend(declared.to_le_bytes());
+        glb.extend([0u8; 32]);
+        let m = msg(Face::from_bytes(Path::new("short.glb"), &glb));
+        assert!(m.contains("short.glb") && m.contains("claims"), "{m}");
+    }
+    let mut glb = b"glTF".to_vec();
+    glb.extend(2u32.to_le_bytes());
+    glb.extend(28u32.to_le_bytes());
+    glb.extend(8u32.to_le_bytes());
+    glb.extend(b"BIN\0");
+    glb.extend([0u8; 8]);
+    let m = msg(Face::from_bytes(Path::new("bin_first.glb"), &glb));
+    assert!(m.contains("bin_first.glb") && m.contains("JSON"), "{m}");
+}
+
 #[test]
 fn unsupported_accessor_types_and_nan() {
     let m = msg(load_edited(|j| j["accessors"][1]["type"] = json!("MAT7")));

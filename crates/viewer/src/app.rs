@@ -51,6 +51,11 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ),
 ];
 
+/// The face renders at this fraction of the view's resolution while playing: on a software
+/// rasteriser (lavapipe in CI) the face's pixels are a large part of a frame, and in motion the
+/// softer image is not noticed; paused, it renders at full resolution.
+pub const PLAYBACK_RESOLUTION: f32 = 0.6;
+
 const UNDO: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::Z);
 const REDO: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::Y);
 const REDO2: KeyboardShortcut =
@@ -354,6 +359,10 @@ impl ViewerApp {
         self.playback.set_speed(self.doc.project.settings.speed);
         self.playback.set_loop(self.doc.project.settings.loop_range);
         edit::prune(&self.doc.project.scene, &mut self.timeline.selection);
+        // An undone "add curve" takes its lane away: key γ again rather than recreate it.
+        if edit::curve(&self.doc.project.scene, &self.timeline.active).is_none() {
+            self.timeline.active = CurveId::Gamma;
+        }
     }
 
     pub fn undo(&mut self) {
@@ -536,6 +545,23 @@ impl ViewerApp {
         }
     }
 
+    /// Adds a ΔM offset curve (constant 0) for morph target `name` and makes it the active
+    /// curve, so `I` and double-clicks key it.
+    pub fn add_target_tweak(&mut self, name: &str) {
+        if self.doc.project.scene.target_tweaks.contains_key(name) {
+            return;
+        }
+        let before = self.doc.project.clone();
+        self.doc
+            .project
+            .scene
+            .target_tweaks
+            .insert(name.to_string(), kuchipaku_morph::Curve::constant(0.0));
+        let id = CurveId::Target(name.to_string());
+        self.timeline.active = id.clone();
+        self.commit(format!("Add {}", id.label()), before);
+    }
+
     /// Turns control-point mode on or off.
     pub fn set_control_mode(&mut self, on: bool) {
         self.control.enabled = on;
@@ -609,6 +635,11 @@ impl ViewerApp {
                         self.doc.project.scene.gamma.eval(t)
                     ),
                     handles: self.control.enabled && control.is_some(),
+                    resolution: if self.playback.is_playing() {
+                        PLAYBACK_RESOLUTION
+                    } else {
+                        1.0
+                    },
                     control,
                 },
             );
@@ -1114,6 +1145,57 @@ impl ViewerApp {
                             .collect()
                     })
                     .unwrap_or_default();
+                let tweaks: Vec<String> =
+                    self.doc.project.scene.target_tweaks.keys().cloned().collect();
+                for k in tweaks {
+                    let id = CurveId::Target(k.clone());
+                    ui.horizontal(|ui| {
+                        if ui
+                            .selectable_label(self.timeline.active == id, id.label())
+                            .on_hover_text("An offset on this morph target's weight (ΔM)")
+                            .clicked()
+                        {
+                            self.timeline.active = id.clone();
+                        }
+                        if ui
+                            .small_button("x")
+                            .on_hover_text("Remove this target's offset curve")
+                            .clicked()
+                        {
+                            let before = self.doc.project.clone();
+                            self.doc.project.scene.target_tweaks.remove(&k);
+                            if self.timeline.active == id {
+                                self.timeline.active = CurveId::Gamma;
+                            }
+                            self.commit(format!("Remove {}", id.label()), before);
+                        }
+                    });
+                }
+                let targets: Vec<String> = self
+                    .doc
+                    .face
+                    .as_ref()
+                    .map(|f| {
+                        f.target_names()
+                            .iter()
+                            .filter(|t| !self.doc.project.scene.target_tweaks.contains_key(*t))
+                            .cloned()
+                            .collect()
+                    })
+                    .unwrap_or_default();
+                if !targets.is_empty() {
+                    ui.menu_button("+ Add target offset (ΔM)", |ui| {
+                        egui::ScrollArea::vertical()
+                            .max_height(300.0)
+                            .show(ui, |ui| {
+                                for t in targets {
+                                    if ui.button(&t).clicked() {
+                                        self.add_target_tweak(&t);
+                                    }
+                                }
+                            });
+                    });
+                }
                 if !available.is_empty() {
                     ui.menu_button("+ Add emotion curve", |ui| {
                         for e in available {

@@ -4,11 +4,13 @@
 use kuchipaku_morph::{Curve, Interp, Key, Scene};
 use std::collections::BTreeSet;
 
-/// Which editable curve: γ or one emotion's β.
+/// Which editable curve: γ, one emotion's β, or one morph target's ΔM offset.
 #[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum CurveId {
     Gamma,
     Emotion(String),
+    /// `Scene::target_tweaks`: an offset added to the target's composed weight.
+    Target(String),
 }
 
 impl CurveId {
@@ -16,6 +18,7 @@ impl CurveId {
         match self {
             CurveId::Gamma => "γ mouth gain".into(),
             CurveId::Emotion(e) => format!("β {e}"),
+            CurveId::Target(t) => format!("ΔM {t}"),
         }
     }
 
@@ -24,6 +27,7 @@ impl CurveId {
         match self {
             CurveId::Gamma => (0.0, 2.0),
             CurveId::Emotion(_) => (0.0, 1.0),
+            CurveId::Target(_) => (-1.0, 1.0),
         }
     }
 }
@@ -41,6 +45,7 @@ pub fn curve<'a>(scene: &'a Scene, id: &CurveId) -> Option<&'a Curve> {
     match id {
         CurveId::Gamma => Some(&scene.gamma),
         CurveId::Emotion(e) => scene.emotions.get(e),
+        CurveId::Target(t) => scene.target_tweaks.get(t),
     }
 }
 
@@ -49,6 +54,7 @@ pub fn curve_mut<'a>(scene: &'a mut Scene, id: &CurveId) -> &'a mut Curve {
     match id {
         CurveId::Gamma => &mut scene.gamma,
         CurveId::Emotion(e) => scene.emotions.entry(e.clone()).or_default(),
+        CurveId::Target(t) => scene.target_tweaks.entry(t.clone()).or_default(),
     }
 }
 
@@ -80,6 +86,7 @@ pub fn delete_keys(scene: &mut Scene, sel: &Selection) -> usize {
         if let Some(c) = match &k.curve {
             CurveId::Gamma => Some(&mut scene.gamma),
             CurveId::Emotion(e) => scene.emotions.get_mut(e),
+            CurveId::Target(t) => scene.target_tweaks.get_mut(t),
         } && c.remove(k.index).is_some()
         {
             n += 1;
@@ -91,9 +98,7 @@ pub fn delete_keys(scene: &mut Scene, sel: &Selection) -> usize {
 /// Sets the interpolation of the selected keys (towards the next key).
 pub fn set_interp(scene: &mut Scene, sel: &Selection, interp: Interp) {
     for k in sel {
-        if let CurveId::Emotion(e) = &k.curve
-            && !scene.emotions.contains_key(e)
-        {
+        if curve(scene, &k.curve).is_none() {
             continue;
         }
         if let Some(key) = curve_mut(scene, &k.curve).keys.get_mut(k.index) {

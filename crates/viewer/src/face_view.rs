@@ -17,8 +17,9 @@ pub struct FaceView {
     pub status: SharedStatus,
     /// Control points on screen as last drawn (`None`: behind the camera).
     pub points: Vec<Option<Pos2>>,
-    /// The control point being dragged, with its mesh position when the drag began.
-    point_drag: Option<(usize, [f32; 3])>,
+    /// The control point being dragged, its mesh position when the drag began, and the last
+    /// move (the pointer's press origin is gone on the frame it is released).
+    point_drag: Option<(usize, [f32; 3], [f32; 2])>,
 }
 
 /// Hit radius of a control handle, in points.
@@ -46,6 +47,8 @@ pub struct FaceInput<'a> {
     pub control: Option<ControlFrame>,
     /// Whether to draw the control handles and let them be dragged.
     pub handles: bool,
+    /// Resolution of the face render relative to the view's pixels (upscaled when drawn).
+    pub resolution: f32,
 }
 
 impl FaceView {
@@ -78,9 +81,9 @@ impl FaceView {
                     .filter_map(|(j, p)| Some((j, proj.project(*p)?.distance(press), *p)))
                     .filter(|(_, d, _)| *d <= HANDLE_RADIUS)
                     .min_by(|a, b| a.1.total_cmp(&b.1))
-                    .map(|(j, _, p)| (j, p));
+                    .map(|(j, _, p)| (j, p, [0.0; 2]));
             }
-            if let Some((j, start)) = self.point_drag {
+            if let Some((j, start, last)) = self.point_drag {
                 let total = ui.input(|i| {
                     i.pointer
                         .press_origin()
@@ -88,22 +91,15 @@ impl FaceView {
                         .map(|(a, b)| b - a)
                 });
                 let finished = resp.drag_stopped() || !resp.dragged();
-                if let Some(delta) = total.and_then(|d| proj.unproject_xy(start, d)) {
-                    out = Some(PointDrag {
-                        point: j,
-                        delta,
-                        finished,
-                    });
-                } else if finished {
-                    out = Some(PointDrag {
-                        point: j,
-                        delta: [0.0; 2],
-                        finished,
-                    });
-                }
-                if finished {
-                    self.point_drag = None;
-                }
+                let delta = total
+                    .and_then(|d| proj.unproject_xy(start, d))
+                    .unwrap_or(last);
+                out = Some(PointDrag {
+                    point: j,
+                    delta,
+                    finished,
+                });
+                self.point_drag = (!finished).then_some((j, start, delta));
             }
         } else {
             self.point_drag = None;
@@ -126,15 +122,20 @@ impl FaceView {
             self.camera = Camera::default();
         }
         let painter = ui.painter_at(rect);
-        painter.rect_filled(rect, 0.0, Color32::from_rgb(23, 25, 31));
+        let gpu_face = input.gpu && input.face.is_some_and(|(f, _)| !f.targets.is_empty());
+        // The face render clears its own background: filling under it would shade every pixel
+        // of the view twice.
+        if !gpu_face {
+            painter.rect_filled(rect, 0.0, Color32::from_rgb(23, 25, 31));
+        }
         match input.face {
-            Some((face, generation)) if input.gpu && !face.targets.is_empty() => {
+            Some((face, generation)) if gpu_face => {
                 let weights: Vec<f32> = face
                     .target_names()
                     .iter()
                     .map(|n| input.weights.get(n).copied().unwrap_or(0.0))
                     .collect();
-                let ppp = ui.ctx().pixels_per_point();
+                let ppp = ui.ctx().pixels_per_point() * input.resolution.clamp(0.1, 1.0);
                 let size_px = [
                     (rect.width() * ppp).round().max(1.0) as u32,
                     (rect.height() * ppp).round().max(1.0) as u32,

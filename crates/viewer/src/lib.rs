@@ -59,6 +59,9 @@ pub fn run(opts: ViewerOptions) -> Result<()> {
             .with_inner_size([1280.0, 720.0])
             .with_min_inner_size([720.0, 420.0])
             .with_drag_and_drop(true),
+        // Dithering adds noise math to every pixel egui draws; on a software rasteriser
+        // (lavapipe) that is a measurable share of a frame, and the dark flat UI shows no banding.
+        dithering: false,
         ..Default::default()
     };
     let ViewerOptions { path, exit_after } = opts;

@@ -236,6 +236,10 @@ impl Timeline {
         for e in emotions {
             lanes.push((Lane::Curve(CurveId::Emotion(e)), 46.0));
         }
+        let tweaks: Vec<String> = input.scene.target_tweaks.keys().cloned().collect();
+        for t in tweaks {
+            lanes.push((Lane::Curve(CurveId::Target(t)), 46.0));
+        }
         let mut y = ruler.bottom() + 2.0;
         let painter = ui.painter_at(full);
         for (lane, h) in &lanes {
@@ -545,10 +549,10 @@ impl Timeline {
             );
         }
         let curve = edit::curve(input.scene, id).cloned().unwrap_or_default();
-        let color = if matches!(id, CurveId::Gamma) {
-            Color32::from_rgb(255, 170, 60)
-        } else {
-            Color32::from_rgb(120, 200, 255)
+        let color = match id {
+            CurveId::Gamma => Color32::from_rgb(255, 170, 60),
+            CurveId::Emotion(_) => Color32::from_rgb(120, 200, 255),
+            CurveId::Target(_) => Color32::from_rgb(200, 140, 255),
         };
         let mut pts = Vec::with_capacity(rect.width() as usize + 1);
         let mut x = rect.left();

@@ -496,6 +496,9 @@ fn control_point_drag_keys_an_offset_and_undo_removes_it() {
     // The camera did not orbit while the point was dragged.
     assert_eq!(app.face_view.camera, Default::default());
 
+    h.run_steps(2);
+    h.snapshot("control_points");
+
     // Hide the handles: the keyed offset still deforms the mouth.
     h.get_by_label("Control points").click();
     h.run_steps(3);
@@ -524,4 +527,41 @@ fn control_point_drag_keys_an_offset_and_undo_removes_it() {
     let undone_img = h.render().expect("render");
     let d = region_diff(&before_img, &undone_img, around);
     assert!(d < 0.2, "undo restores the mouth (mean diff {d})");
+}
+
+#[test]
+fn target_offset_lane_keys_a_weight_offset() {
+    let fx = fixture(true);
+    let mut h = harness(&fx, &fx.project);
+    h.state_mut().playback.seek(0.52);
+    h.run_steps(2);
+    let smile0 = h.state().weights.get("mouthSmile_L").copied().unwrap_or(0.0);
+    h.state_mut().add_target_tweak("mouthSmile_L");
+    h.run_steps(2);
+    let id = CurveId::Target("mouthSmile_L".into());
+    assert_eq!(h.state().timeline.active, id);
+    let lane = h.state().timeline.lane_rect(&id).expect("ΔM lane drawn");
+    let x = h.state().timeline.x_of(0.52).expect("axis");
+    // Lane range −1..1: three quarters up is +0.5.
+    let y = lane.bottom() - 3.0 - 0.75 * (lane.height() - 6.0);
+    double_click(&mut h, Pos2::new(x, y));
+    let keys = h.state().doc.project.scene.target_tweaks["mouthSmile_L"]
+        .keys
+        .clone();
+    assert_eq!(keys.len(), 1, "{keys:?}");
+    assert!((keys[0].value - 0.5).abs() < 0.05, "{:?}", keys[0]);
+    h.run_steps(2);
+    let smile1 = h.state().weights["mouthSmile_L"];
+    assert!(
+        (smile1 - (smile0 + keys[0].value).clamp(0.0, 1.0)).abs() < 0.02,
+        "mouthSmile_L {smile0} → {smile1}"
+    );
+    // Undo the key, then the lane.
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run_steps(2);
+    assert!(h.state().doc.project.scene.target_tweaks["mouthSmile_L"].keys.is_empty());
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run_steps(2);
+    assert!(h.state().doc.project.scene.target_tweaks.is_empty());
+    assert!(h.state().timeline.lane_rect(&id).is_none());
 }

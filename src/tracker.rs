@@ -1,0 +1,233 @@
+//! Formant tracking over time: a Viterbi search that assigns F1–F3 to each frame's candidates,
+//! with an explicit "missing" choice per track, so frames without formants (silence, unvoiced
+//! consonants, all-zero input) never break the search (unlike Praat's `Formant: Track`, which
+//! requires every frame to hold at least as many candidates as tracks).
+
+/// One formant candidate: frequency and bandwidth in Hz.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Candidate {
+    pub f: f64,
+    pub b: f64,
+}
+
+/// Costs of the tracker (Praat's `Formant: Track` costs, plus the missing and skip costs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackerOptions {
+    /// Reference frequencies of F1, F2, F3 (Hz).
+    pub reference_hz: [f64; 3],
+    /// Cost per kHz of distance from the reference.
+    pub frequency_cost: f64,
+    /// Cost per unit of B/F.
+    pub bandwidth_cost: f64,
+    /// Cost per octave of change between frames.
+    pub transition_cost: f64,
+    /// Cost of leaving a track empty in a frame that has candidates.
+    pub missing_cost: f64,
+    /// Cost of a track switching between present and missing.
+    pub onoff_cost: f64,
+    /// Cost of leaving out a narrow candidate below the highest assigned one (wrong numbering).
+    pub skip_cost: f64,
+}
+
+impl Default for TrackerOptions {
+    fn default() -> Self {
+        Self {
+            reference_hz: [550.0, 1650.0, 2750.0],
+            frequency_cost: 1.0,
+            bandwidth_cost: 1.0,
+            transition_cost: 1.0,
+            missing_cost: 4.0,
+            onoff_cost: 0.3,
+            skip_cost: 1.5,
+        }
+    }
+}
+
+const MISSING: u8 = u8::MAX;
+/// At most this many candidates per frame take part (the lowest ones).
+const MAX_CANDS: usize = 5;
+
+/// Tracks F1–F3 over frames of candidates (each sorted by frequency). Returns, per frame, the
+/// chosen candidate for each track or `None`.
+pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Candidate>; 3]> {
+    let n = frames.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let tables: Vec<Vec<[u8; 3]>> = (0..=MAX_CANDS).map(states_for).collect();
+    let states = |t: usize| &tables[frames[t].len().min(MAX_CANDS)];
+    // lookup[k][code(state)]: the index of a state in table k, or NONE.
+    let lookup: Vec<[u8; 216]> = tables
+        .iter()
+        .map(|tab| {
+            let mut l = [NONE; 216];
+            for (i, st) in tab.iter().enumerate() {
+                l[code(st)] = i as u8;
+            }
+            l
+        })
+        .collect();
+    // Back pointers of all frames in one buffer (at most 26 states per frame fit a u8).
+    let mut offsets = Vec::with_capacity(n + 1);
+    let mut back: Vec<u8> = Vec::with_capacity(n * 8);
+    let mut cost: Vec<f64> = states(0)
+        .iter()
+        .map(|st| local_cost(&frames[0], st, opts))
+        .collect();
+    offsets.push(0);
+    back.resize(cost.len(), 0);
+    let mut new_cost = Vec::new();
+    let mut prev_idx: Vec<[usize; 3]> = Vec::new();
+    let mut order: Vec<u8> = Vec::new();
+    let mut trans = [0.0; (MAX_CANDS + 1) * (MAX_CANDS + 1)];
+    let mut log_prev = [0.0; MAX_CANDS];
+    let mut log_cur = [0.0; MAX_CANDS];
+    for (l, c) in log_prev.iter_mut().zip(&frames[0]) {
+        *l = c.f.log2();
+    }
+    for t in 1..n {
+        let (cp, cc) = (&frames[t - 1], &frames[t]);
+        let kp = cp.len().min(MAX_CANDS) + 1;
+        let kc = cc.len().min(MAX_CANDS) + 1;
+        for (l, c) in log_cur.iter_mut().zip(cc) {
+            *l = c.f.log2();
+        }
+        // Per-track transition costs between (candidate or missing) of t−1 and t; index kp−1
+        // (kc−1) is "missing".
+        for i in 0..kp {
+            for j in 0..kc {
+                trans[i * kc + j] = match (i < kp - 1, j < kc - 1) {
+                    (true, true) => opts.transition_cost * (log_cur[j] - log_prev[i]).abs(),
+                    (false, false) => 0.0,
+                    _ => opts.onoff_cost,
+                };
+            }
+        }
+        let idx = |s: u8, k: usize| if s == MISSING { k - 1 } else { usize::from(s) };
+        let prev_states = states(t - 1);
+        let prev_k = cp.len().min(MAX_CANDS);
+        prev_idx.clear();
+        prev_idx.extend(prev_states.iter().map(|ps| {
+            [
+                idx(ps[0], kp) * kc,
+                idx(ps[1], kp) * kc,
+                idx(ps[2], kp) * kc,
+            ]
+        }));
+        // Previous states by increasing cost: transition costs are never negative, so once a
+        // state's own cost reaches the best total so far, no later one can win (exact pruning;
+        // usually after two or three states).
+        order.clear();
+        order.extend(0..prev_states.len() as u8);
+        // Insertion sort: at most 26 states, mostly already in order from the last frame.
+        for i in 1..order.len() {
+            let mut j = i;
+            while j > 0 && cost[usize::from(order[j - 1])] > cost[usize::from(order[j])] {
+                order.swap(j - 1, j);
+                j -= 1;
+            }
+        }
+        new_cost.clear();
+        for st in states(t) {
+            let cur = [idx(st[0], kc), idx(st[1], kc), idx(st[2], kc)];
+            // The same assignment in the previous frame usually costs least to move from: it
+            // gives the first bound.
+            let (mut best, mut arg) = match lookup[prev_k][code(st)] {
+                NONE => (f64::INFINITY, 0u8),
+                same => {
+                    let p = usize::from(same);
+                    let pj = &prev_idx[p];
+                    (
+                        cost[p]
+                            + trans[pj[0] + cur[0]]
+                            + trans[pj[1] + cur[1]]
+                            + trans[pj[2] + cur[2]],
+                        same,
+                    )
+                }
+            };
+            for &pi in &order {
+                let p = usize::from(pi);
+                let base = cost[p];
+                if base >= best {
+                    break;
+                }
+                let pj = &prev_idx[p];
+                let c = base + trans[pj[0] + cur[0]] + trans[pj[1] + cur[1]] + trans[pj[2] + cur[2]];
+                if c < best {
+                    best = c;
+                    arg = pi;
+                }
+            }
+            new_cost.push(best + local_cost(cc, st, opts));
+            back.push(arg);
+        }
+        offsets.push(back.len() - new_cost.len());
+        std::mem::swap(&mut cost, &mut new_cost);
+        std::mem::swap(&mut log_prev, &mut log_cur);
+    }
+    let mut s = cost
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .map_or(0, |(i, _)| i);
+    let mut out = vec![[None; 3]; n];
+    for t in (0..n).rev() {
+        let st = states(t)[s];
+        for k in 0..3 {
+            out[t][k] = (st[k] != MISSING).then(|| frames[t][usize::from(st[k])]);
+        }
+        s = usize::from(back[offsets[t] + s]);
+    }
+    out
+}
+
+const NONE: u8 = u8::MAX;
+
+/// A state as an index into a 6×6×6 table (missing = 5).
+fn code(st: &[u8; 3]) -> usize {
+    let c = |v: u8| if v == MISSING { 5 } else { usize::from(v) };
+    c(st[0]) * 36 + c(st[1]) * 6 + c(st[2])
+}
+
+/// All assignments of increasing candidate indices (or missing) to three tracks.
+fn states_for(k: usize) -> Vec<[u8; 3]> {
+    let mut v = Vec::new();
+    let opts: Vec<u8> = (0..k as u8).chain(std::iter::once(MISSING)).collect();
+    for &a in &opts {
+        for &b in &opts {
+            for &c in &opts {
+                let present: Vec<u8> = [a, b, c].into_iter().filter(|x| *x != MISSING).collect();
+                if present.windows(2).all(|w| w[0] < w[1]) {
+                    v.push([a, b, c]);
+                }
+            }
+        }
+    }
+    v
+}
+
+fn local_cost(c: &[Candidate], st: &[u8; 3], o: &TrackerOptions) -> f64 {
+    let mut cost = 0.0;
+    let mut top = None;
+    for k in 0..3 {
+        if st[k] == MISSING {
+            if !c.is_empty() {
+                cost += o.missing_cost;
+            }
+        } else {
+            let cand = c[usize::from(st[k])];
+            cost += o.frequency_cost * (cand.f - o.reference_hz[k]).abs() / 1000.0
+                + o.bandwidth_cost * cand.b / cand.f;
+            top = Some(usize::from(st[k]));
+        }
+    }
+    if let Some(top) = top {
+        for (i, cand) in c.iter().enumerate().take(top) {
+            if !st.contains(&(i as u8)) {
+                cost += o.skip_cost * (1.0 - cand.b / 500.0).max(0.0);
+            }
+        }
+    }
+    cost
+}
