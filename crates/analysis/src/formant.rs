@@ -10,6 +10,14 @@
 //! a Viterbi tracker with a "missing" choice, and with [`FormantOptions::auto_ceiling`] the
 //! ceiling is chosen per file from several candidates (FormantPath-style), the one whose tracks
 //! are smoothest and narrowest.
+//!
+//! Speed (the `formants` command must be ≥ 20× Praat): the loudness and the silence gate come
+//! first, on the input signal, so silent frames skip everything else; the resampling is a short
+//! polyphase filter run only around the frames that pass the gate (`formant/polyphase.rs`); the
+//! window's outer parts below 1e-3 are left out; the roots come from Bairstow's method
+//! warm-started from the previous frame's quadratic factors ([`roots_warm`]); the tracker prunes
+//! its Viterbi step exactly. Optional: [`FormantOptions::periodic_fit`] (DAP at the harmonics,
+//! `formant/harmonic.rs`), which costs a pitch search per frame.
 
 mod harmonic;
 mod polyphase;
@@ -132,7 +140,8 @@ pub struct FormantFrame {
     pub time: f64,
     pub f: [Option<f32>; 3],
     pub b: [Option<f32>; 3],
-    /// RMS level of the window in dB re full scale (−120 for digital silence).
+    /// RMS level of the effective window (`window_s`) of the input signal, in dB re full scale
+    /// (−120 for digital silence).
     pub loudness_db: f32,
 }
 

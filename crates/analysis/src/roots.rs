@@ -161,7 +161,7 @@ fn polish(p: &[f64], x: &mut Complex64) {
 
 /// All roots by the Aberth–Ehrlich simultaneous iteration, started from `init` (e.g. the previous
 /// frame's roots, which LPC poles barely move from) or from a circle. With a start, plain Newton
-/// on each root goes first (see [`newton_from`]) and Aberth only finishes the roots Newton could
+/// on each root goes first (see `newton_from`) and Aberth only finishes the roots Newton could
 /// not. Falls back to [`roots`] when it does not converge. Same contract as [`roots`].
 pub fn roots_from(c: &[f64], init: Option<&[Complex64]>) -> Vec<Complex64> {
     let start = c.iter().position(|v| *v != 0.0).unwrap_or(c.len());
@@ -528,7 +528,13 @@ mod tests {
                 &[0.6, -0.5],
             ),
             pairs(
-                &[(0.96, 0.32), (0.95, 0.85), (0.92, 1.65), (0.86, 2.3), (0.5, 0.1)],
+                &[
+                    (0.96, 0.32),
+                    (0.95, 0.85),
+                    (0.92, 1.65),
+                    (0.86, 2.3),
+                    (0.5, 0.1),
+                ],
                 &[],
             ),
             pairs(&[(0.96, 0.32), (0.95, 0.85)], &[0.3]),

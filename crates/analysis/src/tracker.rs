@@ -70,10 +70,9 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
     // Back pointers of all frames in one buffer (at most 26 states per frame fit a u8).
     let mut offsets = Vec::with_capacity(n + 1);
     let mut back: Vec<u8> = Vec::with_capacity(n * 8);
-    let mut cost: Vec<f64> = states(0)
-        .iter()
-        .map(|st| local_cost(&frames[0], st, opts))
-        .collect();
+    let mut cost: Vec<f64> = Vec::new();
+    let mut local: Vec<f64> = Vec::new();
+    local_costs(&frames[0], states(0), opts, &mut cost);
     offsets.push(0);
     back.resize(cost.len(), 0);
     let mut new_cost = Vec::new();
@@ -126,8 +125,9 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
             order.select_nth_unstable_by(head - 1, by_cost);
         }
         order[..head].sort_unstable_by(by_cost);
+        local_costs(cc, states(t), opts, &mut local);
         new_cost.clear();
-        for st in states(t) {
+        for (si, st) in states(t).iter().enumerate() {
             let cur = [idx(st[0], kc), idx(st[1], kc), idx(st[2], kc)];
             // The same assignment in the previous frame usually costs least to move from: it
             // gives the first bound.
@@ -154,7 +154,8 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
                     break;
                 }
                 let pj = &prev_idx[p];
-                let c = base + trans[pj[0] + cur[0]] + trans[pj[1] + cur[1]] + trans[pj[2] + cur[2]];
+                let c =
+                    base + trans[pj[0] + cur[0]] + trans[pj[1] + cur[1]] + trans[pj[2] + cur[2]];
                 if c < best {
                     best = c;
                     arg = pi;
@@ -178,7 +179,7 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
                     }
                 }
             }
-            new_cost.push(best + local_cost(cc, st, opts));
+            new_cost.push(best + local[si]);
             back.push(arg);
         }
         offsets.push(back.len() - new_cost.len());
@@ -228,27 +229,39 @@ fn states_for(k: usize) -> Vec<[u8; 3]> {
     v
 }
 
-fn local_cost(c: &[Candidate], st: &[u8; 3], o: &TrackerOptions) -> f64 {
-    let mut cost = 0.0;
-    let mut top = None;
-    for k in 0..3 {
-        if st[k] == MISSING {
-            if !c.is_empty() {
-                cost += o.missing_cost;
-            }
-        } else {
-            let cand = c[usize::from(st[k])];
-            cost += o.frequency_cost * (cand.f - o.reference_hz[k]).abs() / 1000.0
-                + o.bandwidth_cost * cand.b / cand.f;
-            top = Some(usize::from(st[k]));
+/// Local costs of every state of a frame, from per-candidate terms computed once.
+fn local_costs(c: &[Candidate], states: &[[u8; 3]], o: &TrackerOptions, out: &mut Vec<f64>) {
+    let k = c.len().min(MAX_CANDS);
+    let mut term = [[0.0; MAX_CANDS]; 3];
+    let mut skip = [0.0; MAX_CANDS];
+    for (i, cand) in c.iter().take(k).enumerate() {
+        for (t, r) in term.iter_mut().zip(&o.reference_hz) {
+            t[i] =
+                o.frequency_cost * (cand.f - r).abs() / 1000.0 + o.bandwidth_cost * cand.b / cand.f;
         }
+        skip[i] = o.skip_cost * (1.0 - cand.b / 500.0).max(0.0);
     }
-    if let Some(top) = top {
-        for (i, cand) in c.iter().enumerate().take(top) {
-            if !st.contains(&(i as u8)) {
-                cost += o.skip_cost * (1.0 - cand.b / 500.0).max(0.0);
+    let missing = if c.is_empty() { 0.0 } else { o.missing_cost };
+    out.clear();
+    for st in states {
+        let mut cost = 0.0;
+        let mut top = None;
+        for (t, &s) in st.iter().enumerate() {
+            if s == MISSING {
+                cost += missing;
+            } else {
+                cost += term[t][usize::from(s)];
+                top = Some(usize::from(s));
             }
         }
+        // Narrow candidates left out below the highest assigned one (wrong numbering).
+        if let Some(top) = top {
+            for (i, pen) in skip.iter().enumerate().take(top) {
+                if !st.contains(&(i as u8)) {
+                    cost += pen;
+                }
+            }
+        }
+        out.push(cost);
     }
-    cost
 }

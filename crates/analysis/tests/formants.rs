@@ -11,6 +11,31 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 #[test]
 fn synth_vowels_match_truth() {
+    check_synth(&FormantOptions::default(), 1.0);
+}
+
+#[test]
+fn synth_vowels_match_truth_with_the_fft_resampler_and_with_dap() {
+    check_synth(
+        &FormantOptions {
+            fast_resample: false,
+            ..Default::default()
+        },
+        1.0,
+    );
+    // DAP at the default order is not better on every clip (see the module notes): only
+    // sane results and no empty voiced frame are required of it here.
+    check_synth(
+        &FormantOptions {
+            periodic_fit: true,
+            ..Default::default()
+        },
+        2.0,
+    );
+}
+
+/// `slack` scales the tolerances.
+fn check_synth(opts: &FormantOptions, slack: f64) {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
     let text = std::fs::read_to_string(dir.join("synth_truth.csv")).expect("truth");
     let mut lines = text.lines();
@@ -21,7 +46,7 @@ fn synth_vowels_match_truth() {
         let r: Vec<&str> = line.split(',').collect();
         let num = |n: &str| r[col(n)].parse::<f64>().expect(n);
         let audio = read_audio(&dir.join(r[col("file")])).expect("wav");
-        let frames = analyze_formants(&audio, &FormantOptions::default()).expect("formants");
+        let frames = analyze_formants(&audio, opts).expect("formants");
         let steady: Vec<_> = frames
             .iter()
             .filter(|f| f.time >= num("steady_t0") && f.time <= num("steady_t1"))
@@ -47,7 +72,7 @@ fn synth_vowels_match_truth() {
             );
             let truth = num(name);
             assert!(
-                (est - truth).abs() <= tol[k] * truth,
+                (est - truth).abs() <= slack * tol[k] * truth,
                 "{} {name}: {est:.0} Hz vs truth {truth:.0} Hz",
                 r[0]
             );

@@ -104,6 +104,10 @@ pub struct ViewerApp {
     pub face_view: FaceView,
     /// Control-point mode (ΔM handles on the mouth).
     pub control: ControlMode,
+    /// The window is cleared to the panel colour (`lib::run` sets this and eframe's clear
+    /// colour together), so the panels need no fill of their own: on a software rasteriser a
+    /// fill is a second coat of shading over most of the window.
+    pub cleared_to_panel_fill: bool,
     /// Target weights at the playhead, as last drawn.
     pub weights: BTreeMap<String, f32>,
     gpu: bool,
@@ -135,6 +139,7 @@ impl ViewerApp {
             playback: config.playback,
             face_view: FaceView::default(),
             control: ControlMode::default(),
+            cleared_to_panel_fill: false,
             weights: BTreeMap::new(),
             gpu: render_state.is_some(),
             render_state: render_state.cloned(),
@@ -571,7 +576,8 @@ impl ViewerApp {
                 .face
                 .as_ref()
                 .map(|f| (f, self.doc.face_generation));
-            self.control.ensure(face, self.doc.mapping.as_ref());
+            self.control
+                .ensure(face, self.doc.mapping.as_ref(), &self.doc.project.scene);
             match &self.control.error {
                 Some(e) => self.status = (e.clone(), true),
                 None => self.info("Control points: drag one to key its offset at the playhead"),
@@ -598,15 +604,27 @@ impl ViewerApp {
         self.handle_close(&ctx);
         self.handle_keys(&ctx);
 
-        egui::Panel::top("menu").show(ui, |ui| self.menu_bar(ui));
-        egui::Panel::top("transport").show(ui, |ui| self.transport(ui));
-        egui::Panel::bottom("status").show(ui, |ui| self.status_bar(ui));
+        let mut frame = egui::Frame::side_top_panel(ui.style());
+        if self.cleared_to_panel_fill {
+            frame.fill = Color32::TRANSPARENT;
+        }
+        egui::Panel::top("menu")
+            .frame(frame)
+            .show(ui, |ui| self.menu_bar(ui));
+        egui::Panel::top("transport")
+            .frame(frame)
+            .show(ui, |ui| self.transport(ui));
+        egui::Panel::bottom("status")
+            .frame(frame)
+            .show(ui, |ui| self.status_bar(ui));
         egui::Panel::bottom("timeline")
+            .frame(frame)
             .resizable(true)
             .default_size(330.0)
             .min_size(120.0)
             .show(ui, |ui| self.timeline_panel(ui));
         egui::Panel::right("inspector")
+            .frame(frame)
             .resizable(true)
             .default_size(270.0)
             .show(ui, |ui| {
@@ -621,7 +639,8 @@ impl ViewerApp {
                 .face
                 .as_ref()
                 .map(|f| (f, self.doc.face_generation));
-            self.control.ensure(face, self.doc.mapping.as_ref());
+            self.control
+                .ensure(face, self.doc.mapping.as_ref(), &self.doc.project.scene);
             let control = self.control.frame(&self.doc.project.scene, t);
             let drag = self.face_view.show(
                 ui,
@@ -1145,8 +1164,14 @@ impl ViewerApp {
                             .collect()
                     })
                     .unwrap_or_default();
-                let tweaks: Vec<String> =
-                    self.doc.project.scene.target_tweaks.keys().cloned().collect();
+                let tweaks: Vec<String> = self
+                    .doc
+                    .project
+                    .scene
+                    .target_tweaks
+                    .keys()
+                    .cloned()
+                    .collect();
                 for k in tweaks {
                     let id = CurveId::Target(k.clone());
                     ui.horizontal(|ui| {

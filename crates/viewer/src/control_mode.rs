@@ -48,10 +48,16 @@ struct Drag {
 }
 
 impl ControlMode {
-    /// Builds the rig for `face` if it is not built yet (only while the mode is on: building
-    /// walks every vertex).
-    pub fn ensure(&mut self, face: Option<(&Arc<Face>, u64)>, mapping: Option<&Mapping>) {
-        if !self.enabled {
+    /// Builds the rig for `face` if it is not built yet. Only while the mode is on or `scene`
+    /// holds control tweaks (a reopened project shows its ΔM without the handles): building
+    /// walks every vertex.
+    pub fn ensure(
+        &mut self,
+        face: Option<(&Arc<Face>, u64)>,
+        mapping: Option<&Mapping>,
+        scene: &Scene,
+    ) {
+        if !self.enabled && scene.control_tweaks.is_empty() {
             return;
         }
         let Some((face, generation)) = face else {
@@ -225,11 +231,7 @@ fn lip_rig(face: &Face, targets: &[usize]) -> Result<ControlRig, String> {
     let mut chosen = vec![first];
     let mut nearest: Vec<f32> = moved.iter().map(|&v| pos(v).distance(pos(first))).collect();
     while chosen.len() < POINT_COUNT.min(moved.len()) {
-        let Some((i, _)) = nearest
-            .iter()
-            .enumerate()
-            .max_by(|a, b| a.1.total_cmp(b.1))
-        else {
+        let Some((i, _)) = nearest.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)) else {
             break;
         };
         let v = moved[i];
@@ -379,7 +381,10 @@ mod tests {
         assert!((scene.control_tweaks[&1][0].eval(0.5) - 0.4).abs() < 1e-6);
         // Out-of-range points and non-finite moves are ignored.
         assert!(mode.drag(&mut scene, 7, [0.1, 0.0], 0.5, true).is_none());
-        assert!(mode.drag(&mut scene, 0, [f32::NAN, 0.0], 0.5, true).is_none());
+        assert!(
+            mode.drag(&mut scene, 0, [f32::NAN, 0.0], 0.5, true)
+                .is_none()
+        );
     }
 
     #[test]
@@ -392,8 +397,12 @@ mod tests {
         };
         let pr = Projector::new(&face, cam, rect);
         let p = face.base_positions()[210];
-        let d = pr.unproject_xy(p, Vec2::new(5.0, -3.0)).expect("invertible");
-        let moved = pr.project([p[0] + d[0], p[1] + d[1], p[2]]).expect("in front");
+        let d = pr
+            .unproject_xy(p, Vec2::new(5.0, -3.0))
+            .expect("invertible");
+        let moved = pr
+            .project([p[0] + d[0], p[1] + d[1], p[2]])
+            .expect("in front");
         let s0 = pr.project(p).expect("in front");
         assert!(((moved - s0) - Vec2::new(5.0, -3.0)).length() < 0.1);
     }

@@ -6,9 +6,9 @@
 //! egui's pass. The same path runs in the eframe window and in the kittest harness, because the
 //! GPU state lives in egui-wgpu's callback resources.
 
+use crate::control_mode::ControlFrame;
 use egui_wgpu::wgpu;
 use glam::{Mat4, Vec3};
-use crate::control_mode::ControlFrame;
 use kuchipaku_morph::{Face, GpuBlender, GpuControl, GpuVertex};
 use std::sync::{Arc, Mutex};
 use wgpu::util::DeviceExt;
@@ -293,7 +293,11 @@ impl FaceGpu {
         // kernel needs a full resolve every time it runs.
         match control.filter(|c| c.offsets.iter().flatten().any(|v| *v != 0.0)) {
             Some(c) => {
-                if mesh.control.as_ref().is_none_or(|(g, _)| *g != c.generation) {
+                if mesh
+                    .control
+                    .as_ref()
+                    .is_none_or(|(g, _)| *g != c.generation)
+                {
                     let k = GpuControl::new(device, queue, &c.rig, &mesh.blender)
                         .map_err(|e| e.to_string())?;
                     mesh.control = Some((c.generation, k));

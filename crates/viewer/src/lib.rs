@@ -76,10 +76,9 @@ pub fn run(opts: ViewerOptions) -> Result<()> {
                 playback: playback::Playback::with_default_device(),
                 clock: Box::new(playback::SystemTime::default()),
             };
-            Ok(Box::new(Window(ViewerApp::new(
-                config,
-                cc.wgpu_render_state.as_ref(),
-            ))))
+            let mut app = ViewerApp::new(config, cc.wgpu_render_state.as_ref());
+            app.cleared_to_panel_fill = true;
+            Ok(Box::new(Window(app)))
         }),
     )
     .map_err(|e| ViewerError::Window(e.to_string()))
@@ -89,6 +88,10 @@ pub fn run(opts: ViewerOptions) -> Result<()> {
 struct Window(ViewerApp);
 
 impl eframe::App for Window {
+    fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
+        visuals.panel_fill.to_normalized_gamma_f32()
+    }
+
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         self.0.ui(ui);
     }

@@ -258,7 +258,8 @@ impl Timeline {
                     Color32::from_gray(40)
                 },
             );
-            painter.rect_filled(rect, 0.0, Color32::from_gray(28));
+            // No fill of its own: the panel's (gray 27) is indistinguishable from a lane fill,
+            // and on a software rasteriser a second coat over every lane costs frame rate.
             self.draw_lane(ui, &painter, lane, rect, header, axis, &mut input, &mut out);
             y += h + 2.0;
         }

@@ -460,7 +460,11 @@ fn control_point_drag_keys_an_offset_and_undo_removes_it() {
     h.get_by_label("Control points").click();
     h.run_steps(2);
     assert!(h.state().control.enabled);
-    assert!(h.state().control.error.is_none(), "{:?}", h.state().control.error);
+    assert!(
+        h.state().control.error.is_none(),
+        "{:?}",
+        h.state().control.error
+    );
     let points = h.state().face_view.points.clone();
     assert_eq!(points.len(), kuchipaku_viewer::control_mode::POINT_COUNT);
     // The lowest handle on screen: on the lower lip.
@@ -483,7 +487,10 @@ fn control_point_drag_keys_an_offset_and_undo_removes_it() {
     let t = kuchipaku_viewer::edit::snap_to_frame(0.52, 60.0);
     assert_eq!(curves[0].keys.len(), 1);
     assert_eq!(curves[1].keys.len(), 1);
-    assert!((curves[1].keys[0].t - t).abs() < 1e-9, "keyed at the playhead");
+    assert!(
+        (curves[1].keys[0].t - t).abs() < 1e-9,
+        "keyed at the playhead"
+    );
     assert!(curves[2].keys.is_empty(), "z stays");
     // Down on screen is down in the face (−y), by a visible amount; sideways barely.
     let (dx, dy) = (curves[0].keys[0].value, curves[1].keys[0].value);
@@ -520,6 +527,17 @@ fn control_point_drag_keys_an_offset_and_undo_removes_it() {
     let saved = &json["scene"]["control_tweaks"][j.to_string()];
     assert_eq!(saved[1]["keys"].as_array().map(Vec::len), Some(1), "{json}");
 
+    // Reopened, the keyed offset deforms the face without the handles switched on.
+    let reopened = harness(&fx, &fx.project);
+    let mut reopened = reopened;
+    reopened.state_mut().playback.seek(0.52);
+    reopened.run_steps(3);
+    assert!(!reopened.state().control.enabled);
+    let reopened_img = reopened.render().expect("render");
+    let d = region_diff(&after_img, &reopened_img, around);
+    assert!(d < 0.2, "the reopened face differs (mean diff {d})");
+    drop(reopened);
+
     // Undo removes it, and the face is back.
     h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
     h.run_steps(3);
@@ -535,7 +553,12 @@ fn target_offset_lane_keys_a_weight_offset() {
     let mut h = harness(&fx, &fx.project);
     h.state_mut().playback.seek(0.52);
     h.run_steps(2);
-    let smile0 = h.state().weights.get("mouthSmile_L").copied().unwrap_or(0.0);
+    let smile0 = h
+        .state()
+        .weights
+        .get("mouthSmile_L")
+        .copied()
+        .unwrap_or(0.0);
     h.state_mut().add_target_tweak("mouthSmile_L");
     h.run_steps(2);
     let id = CurveId::Target("mouthSmile_L".into());
@@ -559,7 +582,11 @@ fn target_offset_lane_keys_a_weight_offset() {
     // Undo the key, then the lane.
     h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
     h.run_steps(2);
-    assert!(h.state().doc.project.scene.target_tweaks["mouthSmile_L"].keys.is_empty());
+    assert!(
+        h.state().doc.project.scene.target_tweaks["mouthSmile_L"]
+            .keys
+            .is_empty()
+    );
     h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
     h.run_steps(2);
     assert!(h.state().doc.project.scene.target_tweaks.is_empty());

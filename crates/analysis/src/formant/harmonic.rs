@@ -6,6 +6,12 @@
 //! the envelope to the harmonic samples only (Itakura–Saito distance at the harmonics). The
 //! period comes from the frame's prediction residual, whose autocorrelation peaks stand out from
 //! the formant ringing.
+//!
+//! Measured on the 100 synthetic vowels (median |error| F1 / F2, Hz): plain LPC 17.7 / 19.3,
+//! DAP 15.5 / 18.5 at the default 5 formants, 13.1 / 9.1 with 6 formants (the extra pole pair
+//! takes the glottal tilt that otherwise bends F1). At 170–300 Hz f0, F1 goes from 39 to 21–28
+//! Hz. It is off by default: the per-frame pitch search (a full autocorrelation over 70–500 Hz
+//! lags) costs several times the rest of the analysis.
 
 use crate::lpc::{Lpc, levinson};
 
@@ -193,7 +199,14 @@ mod tests {
         let w = gaussian_window(n);
         let r0: f64 = w.iter().map(|v| v * v).sum();
         (0..=lags)
-            .map(|k| w[..n - k].iter().zip(&w[k..]).map(|(a, b)| a * b).sum::<f64>() / r0)
+            .map(|k| {
+                w[..n - k]
+                    .iter()
+                    .zip(&w[k..])
+                    .map(|(a, b)| a * b)
+                    .sum::<f64>()
+                    / r0
+            })
             .collect()
     }
 
