@@ -6,7 +6,7 @@
 use crate::blend::{BlendedMesh, GpuVertex};
 use crate::error::{Error, Result};
 use crate::face::Face;
-use crate::gpu::{dispatch_size, read_buffer};
+use crate::gpu::{dispatch_size, read_vertices};
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
@@ -201,15 +201,7 @@ impl DenseGpuBlender {
     }
 
     pub fn read_back(&self) -> Result<BlendedMesh> {
-        let bytes = read_buffer(
-            &self.device,
-            &self.queue,
-            &self.out,
-            u64::from(self.n_vertices) * 32,
-        )?;
-        let v: &[GpuVertex] =
-            bytemuck::try_cast_slice(&bytes).map_err(|e| Error::Gpu(format!("readback: {e}")))?;
-        Ok(BlendedMesh::from_gpu_vertices(v))
+        read_vertices(&self.device, &self.queue, &self.out, self.n_vertices)
     }
 
     pub fn vertex_buffer(&self) -> &wgpu::Buffer {

@@ -71,6 +71,20 @@ pub(crate) fn wait(device: &wgpu::Device) -> Result<()> {
         .map_err(|e| Error::Gpu(format!("poll: {e}")))
 }
 
+/// Reads `n_vertices` blended vertices back from a GPU vertex buffer (tests and tools).
+pub(crate) fn read_vertices(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    src: &wgpu::Buffer,
+    n_vertices: u32,
+) -> Result<BlendedMesh> {
+    let size = u64::from(n_vertices) * std::mem::size_of::<GpuVertex>() as u64;
+    let bytes = read_buffer(device, queue, src, size)?;
+    let verts: &[GpuVertex] =
+        bytemuck::try_cast_slice(&bytes).map_err(|e| Error::Gpu(format!("readback: {e}")))?;
+    Ok(BlendedMesh::from_gpu_vertices(verts))
+}
+
 /// Copies a buffer back to the CPU (test and tool path, not per frame in a game).
 pub(crate) fn read_buffer(
     device: &wgpu::Device,
@@ -526,15 +540,7 @@ impl GpuBlender {
 
     /// Reads the current blended vertices back (tests and tools).
     pub fn read_back(&self) -> Result<BlendedMesh> {
-        let bytes = read_buffer(
-            &self.device,
-            &self.queue,
-            &self.out,
-            u64::from(self.n_vertices) * 32,
-        )?;
-        let verts: &[GpuVertex] =
-            bytemuck::try_cast_slice(&bytes).map_err(|e| Error::Gpu(format!("readback: {e}")))?;
-        Ok(BlendedMesh::from_gpu_vertices(verts))
+        read_vertices(&self.device, &self.queue, &self.out, self.n_vertices)
     }
 
     /// Waits until submitted blends have finished (for timing).
