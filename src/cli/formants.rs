@@ -18,8 +18,8 @@ pub struct Args {
     /// Time step between frames in milliseconds.
     #[arg(long, default_value_t = 10.0)]
     pub step_ms: f64,
-    /// Formant ceiling in Hz (the LPC analysis band); default: 5500 (Praat's default for women;
-    /// 5000 suits men).
+    /// Formant ceiling in Hz (the LPC analysis band); default: 5000, which suits men and women
+    /// alike with the closed-phase analysis (Praat uses 5500 for women, 5000 for men).
     #[arg(long)]
     pub max_formant: Option<f64>,
     /// Where to write the CSV.

@@ -50,9 +50,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(v) = env("KP_LAG") {
         opts.lag_window_hz = v;
     }
-    if let Some(v) = env("KP_PERIODIC") {
-        opts.periodic_fit = v != 0.0;
-    }
     if let Some(v) = env("KP_FASTRS") {
         opts.fast_resample = v != 0.0;
     }
@@ -105,6 +102,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             steady_frames += 1;
             if f.f[0].is_none() || f.f[1].is_none() {
                 empty += 1;
+                if verbose {
+                    println!("empty: {} at {:.3} s", r[cf], f.time);
+                }
             }
         }
         if verbose {

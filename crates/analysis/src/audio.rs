@@ -173,8 +173,9 @@ impl AudioReader {
         let is_riff = n >= 12 && &magic[0..4] == b"RIFF" && &magic[8..12] == b"WAVE";
         let inner = if is_riff {
             // symphonia panics on some impossible headers (rate 0): refuse those first.
-            wav_header_sane(&mut open().map_err(io)?).map_err(|m| audio_err(name, m))?;
-            match wav::WavBlocks::new(open().map_err(io)?) {
+            let block_align =
+                wav_header_sane(&mut open().map_err(io)?).map_err(|m| audio_err(name, m))?;
+            match wav::WavBlocks::new(open().map_err(io)?, block_align) {
                 Ok(w) => Inner::Wav(w),
                 // hound rejects some valid WAVs (64-bit float, odd extensible headers):
                 // symphonia reads those; report hound's reason if neither can.
@@ -244,7 +245,8 @@ impl AudioReader {
 }
 
 /// Checks the `fmt ` chunk of a RIFF/WAVE file for a usable rate and channel count.
-fn wav_header_sane(r: &mut Box<dyn MediaSource>) -> std::result::Result<(), String> {
+/// Returns the fmt chunk's block alignment (bytes per frame of all channels).
+fn wav_header_sane(r: &mut Box<dyn MediaSource>) -> std::result::Result<u16, String> {
     let mut head = [0u8; 12];
     read_up_to(r, &mut head).map_err(|e| e.to_string())?;
     // Walk chunks up to `fmt ` (at most a few, each skipped by its size).
@@ -264,7 +266,8 @@ fn wav_header_sane(r: &mut Box<dyn MediaSource>) -> std::result::Result<(), Stri
             if channels == 0 {
                 return Err("WAV header declares 0 channels".into());
             }
-            return check_rate(rate);
+            check_rate(rate)?;
+            return Ok(u16::from_le_bytes([f[12], f[13]]));
         }
         let skip = i64::from(size) + i64::from(size & 1);
         r.seek(std::io::SeekFrom::Current(skip))

@@ -1,26 +1,32 @@
 //! Formants per frame: LPC poles → candidates (frequency, bandwidth) → F1–F3 by the
 //! [tracker](crate::tracker), plus loudness. The `formants` CSV.
 //!
-//! The analysis follows Praat's `Sound: To Formant (burg)` (see `shared/reference/praat-formant.md`):
-//! resample to twice the ceiling, pre-emphasis from 50 Hz, a Gaussian window twice the effective
-//! length, Burg LPC of order `2·n_formants`, polynomial roots with Newton polishing, roots outside
-//! the unit circle reflected in, `F = |arg z|·fs/2π`, `B = −ln|z|·fs/π` (|z|, not Praat's
-//! `norm(z)` = |z|²), and poles within 50 Hz of 0 or of the ceiling dropped. Unlike Praat, poles
-//! wider than [`FormantOptions::max_bandwidth_hz`] are dropped too, the F1–F3 numbering comes from
-//! a Viterbi tracker with a "missing" choice, and with [`FormantOptions::auto_ceiling`] the
-//! ceiling is chosen per file from several candidates (FormantPath-style), the one whose tracks
-//! are smoothest and narrowest.
+//! The frame analysis follows Praat's `Sound: To Formant (burg)` (see
+//! `shared/reference/praat-formant.md`) except for the fit itself: resample to twice the ceiling,
+//! pre-emphasis from 50 Hz, LPC of order `2·n_formants`, polynomial roots, roots outside the unit
+//! circle reflected in, `F = |arg z|·fs/2π`, `B = −ln|z|·fs/π` (|z|, not Praat's `norm(z)` =
+//! |z|²), and poles within 50 Hz of 0 or of the ceiling dropped. The default fit is closed-phase
+//! weighted prediction ([`LpcMethod::QuasiClosedPhase`], `formant/qcp.rs`): it leaves the voice
+//! source out of the fit, which is what bends Praat's F1 at high f0 (measured on the synthetic
+//! vowels, median |error| F1 / F2: Praat 18.0 / 23.1 Hz, this 0.2 / 0.3 Hz). Praat's Burg on a
+//! Gaussian window, and autocorrelation LPC, remain as [`LpcMethod`]s. Unlike Praat, poles wider
+//! than [`FormantOptions::max_bandwidth_hz`] are dropped, the F1–F3 numbering comes from a
+//! Viterbi tracker with a "missing" choice, and with [`FormantOptions::auto_ceiling`] the ceiling
+//! is chosen per file from several candidates (FormantPath-style), the one whose tracks are
+//! smoothest and narrowest.
+//!
+//! Defaults: 5 formants below 5000 Hz. With the source out of the fit the ceiling no longer
+//! needs Praat's headroom for women's voices (5500 Hz): on the synthetic vowels (male and female
+//! tables, scale 0.85–1.2) 5000 Hz is as accurate and a tenth cheaper.
 //!
 //! Speed (the `formants` command must be ≥ 20× Praat): the loudness and the silence gate come
 //! first, on the input signal, so silent frames skip everything else; the resampling is a short
 //! polyphase filter run only around the frames that pass the gate (`formant/polyphase.rs`); the
-//! window's outer parts below 1e-3 are left out; the roots come from Bairstow's method
-//! warm-started from the previous frame's quadratic factors ([`roots_warm`]); the tracker prunes
-//! its Viterbi step exactly. Optional: [`FormantOptions::periodic_fit`] (DAP at the harmonics,
-//! `formant/harmonic.rs`), which costs a pitch search per frame.
+//! roots come from Bairstow's method warm-started from the previous frame's quadratic factors
+//! ([`roots_warm`]); the tracker runs a beam-pruned Viterbi step.
 
-mod harmonic;
 mod polyphase;
+mod qcp;
 
 use crate::audio::Audio;
 use crate::frame::{extract, frame_centre, frame_count, gaussian_window, pre_emphasize};
@@ -36,19 +42,26 @@ use std::io::{self, Write};
 pub enum LpcMethod {
     /// Burg's method (Praat's).
     Burg,
-    /// Autocorrelation + Levinson–Durbin: the default. With Praat's Gaussian window (side lobes
-    /// below −120 dB) it gives the same coefficients as Burg to about 1e-5 (measured on the
-    /// synthetic vowels; the formant medians agree to the hertz), at a fifth of the cost.
-    #[default]
+    /// Autocorrelation + Levinson–Durbin. With Praat's Gaussian window (side lobes below
+    /// −120 dB) it gives the same coefficients as Burg to about 1e-5 (measured on the synthetic
+    /// vowels; the formant medians agree to the hertz), at a fifth of the cost.
     Autocorrelation,
+    /// Closed-phase weighted prediction (`formant/qcp.rs`): the default. The prediction error
+    /// only counts where the tract rings freely after each glottal closure, so the source
+    /// (tilt, harmonics) hardly bends the formants. Rectangular frames of `window_s` (not
+    /// doubled); frames without glottal pulses fall back to autocorrelation LPC.
+    #[default]
+    QuasiClosedPhase,
 }
 
-/// Settings of [`analyze_formants`]. `Default` is Praat's: 10 ms step, 25 ms window, 5500 Hz.
+/// Settings of [`analyze_formants`]. `Default`: 10 ms step, 25 ms window and 50 Hz
+/// pre-emphasis (Praat's), 5 formants below 5000 Hz, closed-phase weighted prediction.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FormantOptions {
     /// Time step between frames (s); frame `n` is centred at `(n + 0.5)·step_s`.
     pub step_s: f64,
-    /// Effective window length (s); the Gaussian window is twice as long, as in Praat.
+    /// Effective window length (s). Burg and autocorrelation use Praat's Gaussian window, twice
+    /// as long; the closed-phase method a rectangular frame of this length.
     pub window_s: f64,
     /// Formant ceiling (Hz): the audio is resampled to twice this. With `auto_ceiling` it is the
     /// middle of the candidates.
@@ -72,10 +85,6 @@ pub struct FormantOptions {
     /// Resample with a short polyphase filter, only around the frames above the silence gate
     /// (see `formant/polyphase.rs`), instead of the general FFT resampler on the whole file.
     pub fast_resample: bool,
-    /// Fit the all-pole model to the spectral envelope under the voice's harmonics rather than
-    /// to the harmonics themselves (see `formant/harmonic.rs`): the period is measured per
-    /// frame and the autocorrelation corrected for it. Autocorrelation method only.
-    pub periodic_fit: bool,
 }
 
 impl Default for FormantOptions {
@@ -83,17 +92,16 @@ impl Default for FormantOptions {
         Self {
             step_s: 0.01,
             window_s: 0.025,
-            max_formant_hz: 5500.0,
+            max_formant_hz: 5000.0,
             n_formants: 5.0,
             pre_emphasis_hz: 50.0,
-            method: LpcMethod::Autocorrelation,
+            method: LpcMethod::QuasiClosedPhase,
             max_bandwidth_hz: 1500.0,
             lag_window_hz: 0.0,
             silence_db: 45.0,
             auto_ceiling: false,
             tracker: TrackerOptions::default(),
             fast_resample: true,
-            periodic_fit: false,
         }
     }
 }
@@ -165,138 +173,102 @@ pub(crate) struct CandidateAnalyser {
     max_bw: f64,
     lag_window_hz: f64,
     ceiling: f64,
+    /// Samples before the window the method reads (the QCP covariance's history).
+    history: usize,
+    qcp: Option<qcp::Qcp>,
     buf: Vec<f64>,
     /// The previous frame's quadratic factors: the start of the next root search.
     quads: Vec<(f64, f64)>,
-    periodic: bool,
-    /// The window's autocorrelation, normalised at lag 0, up to the longest period.
-    window_acf: Vec<f64>,
-    lag_range: (usize, usize),
 }
 
 impl CandidateAnalyser {
     pub fn new(fs: f64, opts: &FormantOptions) -> Self {
         let order = opts.order();
-        let n = ((2.0 * opts.window_s * fs).round() as usize).max(order + 2);
-        let full = gaussian_window(n);
-        // Praat's window is 0 at its ends and below 1e-3 in its outer quarter: samples there
-        // weigh less than 1e-6 in the autocorrelation, so they are left out (a quarter of the
-        // work). `offset` is where the kept part starts in the full window.
-        let keep_from = full
-            .iter()
-            .position(|w| *w >= WINDOW_FLOOR)
-            .unwrap_or(0)
-            .min(n.saturating_sub(order + 2) / 2);
-        let window = full[keep_from..n - keep_from].to_vec();
+        let qcp = opts.method == LpcMethod::QuasiClosedPhase;
+        let (window, offset, full_len, history) = if qcp {
+            // Rectangular frames of the effective length, `order` samples of history before.
+            let n = ((opts.window_s * fs).round() as usize).max(order + 2);
+            (vec![1.0; n], 0, n, order)
+        } else {
+            let n = ((2.0 * opts.window_s * fs).round() as usize).max(order + 2);
+            let full = gaussian_window(n);
+            // Praat's window is 0 at its ends and below 1e-3 in its outer quarter: samples
+            // there weigh less than 1e-6 in the autocorrelation, so they are left out (a
+            // quarter of the work). `offset` is where the kept part starts in the full window.
+            let keep_from = full
+                .iter()
+                .position(|w| *w >= WINDOW_FLOOR)
+                .unwrap_or(0)
+                .min(n.saturating_sub(order + 2) / 2);
+            (full[keep_from..n - keep_from].to_vec(), keep_from, n, 0)
+        };
         let n = window.len();
         Self {
             fs,
             order,
             method: opts.method,
-            offset: keep_from,
-            full_len: full.len(),
+            offset,
+            full_len,
             window,
+            history,
+            qcp: qcp.then(|| qcp::Qcp::new(fs, n, order)),
             pre_emph_hz: opts.pre_emphasis_hz,
             max_bw: opts.max_bandwidth_hz,
             lag_window_hz: opts.lag_window_hz,
             ceiling: fs / 2.0,
-            buf: vec![0.0; n],
+            buf: vec![0.0; n + history],
             quads: Vec::new(),
-            periodic: opts.periodic_fit && opts.method == LpcMethod::Autocorrelation,
-            window_acf: Vec::new(),
-            lag_range: (
-                ((fs / MAX_F0_HZ).floor() as usize).max(2),
-                (fs / MIN_F0_HZ).ceil() as usize,
-            ),
         }
-        .with_window_acf()
-    }
-
-    fn with_window_acf(mut self) -> Self {
-        if self.periodic {
-            let w = &self.window;
-            let r0: f64 = w.iter().map(|v| v * v).sum();
-            self.window_acf = (0..=self.lag_range.1 + 2)
-                .map(|k| {
-                    if k >= w.len() {
-                        return 0.0;
-                    }
-                    w[..w.len() - k]
-                        .iter()
-                        .zip(&w[k..])
-                        .map(|(a, b)| a * b)
-                        .sum::<f64>()
-                        / r0
-                })
-                .collect();
-        }
-        self
     }
 
     /// The samples a frame centred at 0 reads: `lo..hi`.
     fn span(&self) -> (isize, isize) {
-        let lo = self.offset as isize - (self.full_len / 2) as isize;
-        (lo, lo + self.window.len() as isize)
+        let lo = self.offset as isize - (self.full_len / 2) as isize - self.history as isize;
+        (lo, lo + self.buf.len() as isize)
     }
 
     /// Candidates of the frame centred at sample `centre` of `x` (sorted by frequency).
     pub fn candidates(&mut self, x: &[f32], centre: isize, out: &mut Vec<Candidate>) {
         out.clear();
-        let start = centre - (self.full_len / 2) as isize + self.offset as isize;
+        let start =
+            centre - (self.full_len / 2) as isize + self.offset as isize - self.history as isize;
         extract(x, start, &mut self.buf);
-        let prev = if start > 0 {
+        let prev = if start > 0 && ((start - 1) as usize) < x.len() {
             f64::from(x[(start - 1) as usize])
         } else {
             0.0
         };
         pre_emphasize(&mut self.buf, prev, self.pre_emph_hz, self.fs);
+        let z = if let Some(q) = self.qcp.as_mut() {
+            let Some(a) = q.lpc(&self.buf, start) else {
+                return;
+            };
+            roots_warm(a, &mut self.quads)
+        } else {
+            let Some(model) = self.windowed_lpc() else {
+                return;
+            };
+            roots_warm(&model.a, &mut self.quads)
+        };
+        poles_to_candidates(&z, self.fs, 50.0, self.ceiling - 50.0, self.max_bw, out);
+    }
+
+    /// Burg or autocorrelation LPC of the frame in `buf`, windowed here.
+    fn windowed_lpc(&mut self) -> Option<lpc::Lpc> {
         for (v, w) in self.buf.iter_mut().zip(&self.window) {
             *v *= w;
         }
-        let model = match self.method {
+        match self.method {
             LpcMethod::Burg => lpc::burg(&self.buf, self.order),
-            LpcMethod::Autocorrelation if self.periodic => {
-                let mut r = lpc::autocorrelation(&self.buf, self.order);
-                r[0] *= 1.0 + 1e-9;
-                let (lo, hi) = self.lag_range;
-                // The period from the prediction residual: whitened, its peaks stand out from
-                // the formant ringing.
-                let first = lpc::levinson(&r);
-                let res: Vec<f64> = match &first {
-                    Some(m) => (0..self.buf.len())
-                        .map(|i| {
-                            let mut e = self.buf[i];
-                            for j in 1..m.a.len().min(i + 1) {
-                                e += m.a[j] * self.buf[i - j];
-                            }
-                            e
-                        })
-                        .collect(),
-                    None => self.buf.clone(),
-                };
-                match harmonic::period(&res, &self.window_acf, lo, hi) {
-                    Some(t0) => harmonic::periodic_lpc(&r, t0, PERIODIC_ITERATIONS),
-                    None => lpc::levinson(&r),
-                }
-            }
-            LpcMethod::Autocorrelation => {
+            LpcMethod::Autocorrelation | LpcMethod::QuasiClosedPhase => {
                 lpc::autocorrelation_lpc_lag(&self.buf, self.order, self.lag_window_hz, self.fs)
             }
-        };
-        let Some(model) = model else { return };
-        let z = roots_warm(&model.a, &mut self.quads);
-        poles_to_candidates(&z, self.fs, 50.0, self.ceiling - 50.0, self.max_bw, out);
+        }
     }
 }
 
 /// Window values below this (relative to its peak of 1) are left out of the analysis.
 const WINDOW_FLOOR: f64 = 1e-3;
-
-/// Voice range searched for the period of a frame (Hz).
-const MIN_F0_HZ: f64 = 70.0;
-const MAX_F0_HZ: f64 = 500.0;
-/// DAP iterations: the error hardly changes after five (measured on the synthetic vowels).
-const PERIODIC_ITERATIONS: usize = 5;
 
 /// Formant candidates from the roots of an inverse filter at rate `fs`.
 pub(crate) fn poles_to_candidates(

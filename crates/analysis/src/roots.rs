@@ -340,6 +340,9 @@ pub fn roots_warm(c: &[f64], quads: &mut Vec<(f64, f64)>) -> Vec<Complex64> {
         quads.clear();
         return roots(c);
     }
+    // Narrow resonances first: they move least between frames, so they converge in a step or
+    // two and deflate cleanly; the widest factor comes last and is solved directly.
+    quads.sort_unstable_by(|p, q| narrowness(*q).total_cmp(&narrowness(*p)));
     if quads.len() == n / 2
         && let Some(z) = bairstow_all(c, quads)
     {
@@ -351,6 +354,12 @@ pub fn roots_warm(c: &[f64], quads: &mut Vec<(f64, f64)>) -> Vec<Complex64> {
         quads.clear();
     }
     z
+}
+
+/// How close a factor `z² + u·z + v`'s roots are to the unit circle: `v` = |z|² for a complex
+/// pair, −1 for two real roots (never formants).
+fn narrowness((u, v): (f64, f64)) -> f64 {
+    if u * u < 4.0 * v { v } else { -1.0 }
 }
 
 /// Quadratic factors of a root set: conjugate pairs, then the real roots in adjacent pairs (an
@@ -403,17 +412,12 @@ fn bairstow_all(c: &[f64], quads: &mut [(f64, f64)]) -> Option<Vec<Complex64>> {
     if out.len() != n {
         return None;
     }
-    // One Newton step on the undeflated polynomial removes the deflation error (real roots
-    // and lower-half conjugates are no formants: they keep their deflated value).
+    // No Newton polish on the undeflated polynomial: with steps below 1e-4 the factors are
+    // right to about 1e-8 and deflation adds as little at these degrees (≤ 14); that is
+    // 1e-4 Hz, and the polish cost a quarter of the root finding (measured).
     for r in &mut out {
         if r.im.abs() < 1e-10 * r.re.abs().max(1e-300) {
             r.im = 0.0;
-        } else if r.im > 0.0 {
-            let (v, d) = horner1(c, *r);
-            let step = v / d;
-            if step.re.is_finite() && step.im.is_finite() && step.l1_norm() < 1e-3 {
-                *r -= step;
-            }
         }
     }
     for i in 0..out.len() {
@@ -430,25 +434,21 @@ fn bairstow_all(c: &[f64], quads: &mut [(f64, f64)]) -> Option<Vec<Complex64>> {
 fn bairstow(a: &mut [f64; MAX_DEG + 1], deg: usize, mut u: f64, mut v: f64) -> Option<(f64, f64)> {
     let n = deg;
     let mut b = [0.0f64; MAX_DEG + 1];
-    let mut f = [0.0f64; MAX_DEG + 1];
-    BC.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     for _ in 0..30 {
-        BI.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        // b: quotient by the quadratic; (c, d): the remainder c·z + d.
-        b[n] = 0.0;
-        b[n - 1] = 0.0;
+        // b: quotient by the quadratic, (c, d) the remainder c·z + d; f: the same for b,
+        // giving the partial derivatives. One fused loop on rolling scalars, so the two
+        // recurrences overlap instead of waiting on memory.
+        let (mut b1, mut b2, mut f1, mut f2) = (0.0, 0.0, 0.0, 0.0);
         for i in (0..n - 1).rev() {
-            b[i] = a[i + 2] - u * b[i + 1] - v * b[i + 2];
+            let bi = a[i + 2] - u * b1 - v * b2;
+            let fi = b2 - u * f1 - v * f2;
+            (b2, b1, f2, f1) = (b1, bi, f1, fi);
         }
-        let c = a[1] - u * b[0] - v * b[1];
-        let d = a[0] - v * b[0];
-        f[n] = 0.0;
-        f[n - 1] = 0.0;
-        for i in (0..n - 1).rev() {
-            f[i] = b[i + 2] - u * f[i + 1] - v * f[i + 2];
-        }
-        let g = b[1] - u * f[0] - v * f[1];
-        let h = b[0] - v * f[0];
+        // Now b1 = b[0], b2 = b[1], f1 = f[0], f2 = f[1].
+        let c = a[1] - u * b1 - v * b2;
+        let d = a[0] - v * b1;
+        let g = b2 - u * f1 - v * f2;
+        let h = b1 - v * f1;
         let det = v * g * g + h * (h - u * g);
         if !(det.is_finite() && det != 0.0) {
             return None;
@@ -460,9 +460,8 @@ fn bairstow(a: &mut [f64; MAX_DEG + 1], deg: usize, mut u: f64, mut v: f64) -> O
         if !(u.is_finite() && v.is_finite()) {
             return None;
         }
-        // Quadratic convergence: after a step this small the error is about 1e-12; the final
-        // Newton polish on the full polynomial takes care of the rest.
-        if du.abs() + dv.abs() < 1e-6 * (1.0 + u.abs() + v.abs()) {
+        // Quadratic convergence: after a step this small the error is about 1e-8.
+        if du.abs() + dv.abs() < 1e-4 * (1.0 + u.abs() + v.abs()) {
             for i in (0..n - 1).rev() {
                 b[i] = a[i + 2] - u * b[i + 1] - v * b[i + 2];
             }
@@ -473,8 +472,6 @@ fn bairstow(a: &mut [f64; MAX_DEG + 1], deg: usize, mut u: f64, mut v: f64) -> O
     }
     None
 }
-pub static BC: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-pub static BI: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
 
 #[cfg(test)]
 mod tests {

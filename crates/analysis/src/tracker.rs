@@ -45,7 +45,7 @@ impl Default for TrackerOptions {
 
 const MISSING: u8 = u8::MAX;
 /// At most this many candidates per frame take part (the lowest ones).
-const MAX_CANDS: usize = 5;
+const MAX_CANDS: usize = 4;
 
 /// Tracks F1–F3 over frames of candidates (each sorted by frequency). Returns, per frame, the
 /// chosen candidate for each track or `None`.
@@ -113,18 +113,15 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
                 idx(ps[2], kp) * kc,
             ]
         }));
-        // The cheapest previous states first: transition costs are never negative, so once a
-        // state's own cost reaches the best total so far, no costlier one can win (exact
-        // pruning, usually after two or three states). Only the HEAD cheapest of the up to 56
-        // states are sorted; the rest are scanned only when those did not settle it.
+        // Beam: only previous states within BEAM of the best one are continued (a path that
+        // much worse would have to win back more than the cost of leaving two tracks empty).
+        // They are taken cheapest first: transition costs are never negative, so once a
+        // state's own cost reaches the best total so far, no costlier one can win.
+        let floor = cost.iter().copied().fold(f64::INFINITY, f64::min);
         order.clear();
-        order.extend(0..prev_states.len() as u8);
-        let by_cost = |a: &u8, b: &u8| cost[usize::from(*a)].total_cmp(&cost[usize::from(*b)]);
-        let head = HEAD.min(order.len());
-        if order.len() > head {
-            order.select_nth_unstable_by(head - 1, by_cost);
-        }
-        order[..head].sort_unstable_by(by_cost);
+        order
+            .extend((0..prev_states.len() as u8).filter(|&i| cost[usize::from(i)] <= floor + BEAM));
+        order.sort_unstable_by(|a, b| cost[usize::from(*a)].total_cmp(&cost[usize::from(*b)]));
         local_costs(cc, states(t), opts, &mut local);
         new_cost.clear();
         for (si, st) in states(t).iter().enumerate() {
@@ -145,12 +142,10 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
                     )
                 }
             };
-            let mut settled = false;
-            for &pi in &order[..head] {
+            for &pi in &order {
                 let p = usize::from(pi);
                 let base = cost[p];
                 if base >= best {
-                    settled = true;
                     break;
                 }
                 let pj = &prev_idx[p];
@@ -161,23 +156,10 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
                     arg = pi;
                 }
             }
-            if !settled {
-                for &pi in &order[head..] {
-                    let p = usize::from(pi);
-                    let base = cost[p];
-                    if base >= best {
-                        continue;
-                    }
-                    let pj = &prev_idx[p];
-                    let c = base
-                        + trans[pj[0] + cur[0]]
-                        + trans[pj[1] + cur[1]]
-                        + trans[pj[2] + cur[2]];
-                    if c < best {
-                        best = c;
-                        arg = pi;
-                    }
-                }
+            if !best.is_finite() {
+                // The same state was outside the beam and no beam state could reach this
+                // one: it stays unreachable.
+                arg = order.first().copied().unwrap_or(0);
             }
             new_cost.push(best + local[si]);
             back.push(arg);
@@ -203,8 +185,9 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
 }
 
 const NONE: u8 = u8::MAX;
-/// Previous states sorted per frame for the pruned Viterbi step.
-const HEAD: usize = 8;
+/// Previous states costlier than the best by more than this are not continued (twice the
+/// default cost of an empty track).
+const BEAM: f64 = 4.0;
 
 /// A state as an index into a 6×6×6 table (missing = 5).
 fn code(st: &[u8; 3]) -> usize {

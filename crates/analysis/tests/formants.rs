@@ -1,7 +1,9 @@
 //! Formant accuracy on synthetic vowels with known formants, and the CSV format.
 
 use kuchipaku_analysis::audio::read_audio;
-use kuchipaku_analysis::formant::{FormantOptions, analyze_formants, write_formants_csv};
+use kuchipaku_analysis::formant::{
+    FormantOptions, LpcMethod, analyze_formants, write_formants_csv,
+};
 use std::path::Path;
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -11,37 +13,60 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 #[test]
 fn synth_vowels_match_truth() {
-    check_synth(&FormantOptions::default(), 1.0);
+    // Quasi-closed-phase analysis (the default) lands within a few hertz of the truth.
+    let err = check_synth(&FormantOptions::default(), Tolerance::Close);
+    // And well inside what plain LPC gets on the same clips (the Praat way: source and
+    // harmonics bend it).
+    let plain = check_synth(
+        &FormantOptions {
+            method: LpcMethod::Autocorrelation,
+            ..Default::default()
+        },
+        Tolerance::Loose,
+    );
+    assert!(
+        err * 3.0 < plain,
+        "QCP {err:.1} Hz vs autocorrelation {plain:.1} Hz"
+    );
 }
 
 #[test]
-fn synth_vowels_match_truth_with_the_fft_resampler_and_with_dap() {
+fn synth_vowels_match_truth_with_the_fft_resampler_and_with_burg() {
     check_synth(
         &FormantOptions {
             fast_resample: false,
             ..Default::default()
         },
-        1.0,
+        Tolerance::Close,
     );
-    // DAP at the default order is not better on every clip (see the module notes): only
-    // sane results and no empty voiced frame are required of it here.
     check_synth(
         &FormantOptions {
-            periodic_fit: true,
+            method: LpcMethod::Burg,
             ..Default::default()
         },
-        2.0,
+        Tolerance::Loose,
     );
 }
 
-/// `slack` scales the tolerances.
-fn check_synth(opts: &FormantOptions, slack: f64) {
+#[derive(Clone, Copy)]
+enum Tolerance {
+    /// 1.5 % of the truth (about 5–20 Hz).
+    Close,
+    /// Plain LPC: 5 %, and 12 % for F1 above f0 170 Hz, where harmonics sample the envelope
+    /// sparsely.
+    Loose,
+}
+
+/// Checks every clip's F1 and F2 (median over the steady part) and that no steady frame is
+/// empty; returns the summed absolute error (Hz).
+fn check_synth(opts: &FormantOptions, tol: Tolerance) -> f64 {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
     let text = std::fs::read_to_string(dir.join("synth_truth.csv")).expect("truth");
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().expect("header").split(',').collect();
     let col = |n: &str| header.iter().position(|h| *h == n).expect(n);
     let mut checked = 0;
+    let mut total = 0.0;
     for line in lines {
         let r: Vec<&str> = line.split(',').collect();
         let num = |n: &str| r[col(n)].parse::<f64>().expect(n);
@@ -57,11 +82,10 @@ fn check_synth(opts: &FormantOptions, slack: f64) {
             "{}: empty voiced frame",
             r[0]
         );
-        // Relative tolerance: tighter at low f0, where harmonics sample the envelope densely.
-        let tol = if num("f0") < 170.0 {
-            [0.05, 0.05]
-        } else {
-            [0.12, 0.05]
+        let rel = match tol {
+            Tolerance::Close => [0.015, 0.015],
+            Tolerance::Loose if num("f0") < 170.0 => [0.05, 0.05],
+            Tolerance::Loose => [0.12, 0.05],
         };
         for (k, name) in ["F1", "F2"].iter().enumerate() {
             let est = median(
@@ -71,8 +95,9 @@ fn check_synth(opts: &FormantOptions, slack: f64) {
                     .collect(),
             );
             let truth = num(name);
+            total += (est - truth).abs();
             assert!(
-                (est - truth).abs() <= slack * tol[k] * truth,
+                (est - truth).abs() <= rel[k] * truth,
                 "{} {name}: {est:.0} Hz vs truth {truth:.0} Hz",
                 r[0]
             );
@@ -80,6 +105,7 @@ fn check_synth(opts: &FormantOptions, slack: f64) {
         checked += 1;
     }
     assert_eq!(checked, 5);
+    total
 }
 
 #[test]
