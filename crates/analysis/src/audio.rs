@@ -75,17 +75,21 @@ pub(crate) fn check_rate(rate: u32) -> std::result::Result<(), String> {
 /// does not read (64-bit float, extensible headers it rejects), through symphonia. Errors name the
 /// file: missing, empty, truncated, not audio, NaN/Inf samples, absurd sample rate.
 pub fn read_audio(path: &Path) -> Result<Audio> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
-        path: path.to_owned(),
-        source,
-    })?;
-    decode_bytes(&bytes, path)
+    collect(AudioReader::open(path)?, path)
 }
 
 /// Decodes an in-memory file; `name` is used for messages and as the format hint.
 pub fn decode_bytes(bytes: &[u8], name: &Path) -> Result<Audio> {
-    let mut reader = AudioReader::from_bytes(std::sync::Arc::from(bytes), name)?;
-    let mut samples = Vec::new();
+    collect(
+        AudioReader::from_bytes(std::sync::Arc::from(bytes), name)?,
+        name,
+    )
+}
+
+fn collect(mut reader: AudioReader, name: &Path) -> Result<Audio> {
+    // The header's length (never trusted beyond a cap: a corrupt one must not allocate GBs).
+    let hint = reader.len_hint().unwrap_or(0).min(1 << 26) as usize;
+    let mut samples = Vec::with_capacity(hint);
     while let Some(block) = reader.next_block(1 << 16)? {
         samples.extend_from_slice(&block);
     }
@@ -212,6 +216,14 @@ impl AudioReader {
         match &self.inner {
             Inner::Wav(w) => w.sample_rate,
             Inner::Other(d) => d.sample_rate,
+        }
+    }
+
+    /// Mono samples the header announces, where it does (WAV).
+    pub fn len_hint(&self) -> Option<u64> {
+        match &self.inner {
+            Inner::Wav(w) => Some(w.len_hint()),
+            Inner::Other(_) => None,
         }
     }
 

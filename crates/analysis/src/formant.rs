@@ -457,15 +457,45 @@ pub fn analyze_formants_ceiling(
 /// Writes `time,f1,f2,f3,b1,b2,b3,loudness_db`, empty cells where there is no estimate.
 pub fn write_formants_csv<W: Write>(frames: &[FormantFrame], mut w: W) -> io::Result<()> {
     writeln!(w, "time,f1,f2,f3,b1,b2,b3,loudness_db")?;
+    // One line at a time into a buffer, with the fixed-point formatter below: float
+    // formatting was a third of the `formants` command's time.
+    let mut line = String::with_capacity(80);
     for fr in frames {
-        write!(w, "{:.6}", fr.time)?;
+        line.clear();
+        push_fixed(&mut line, fr.time, 6);
         for v in fr.f.iter().chain(fr.b.iter()) {
-            match v {
-                Some(x) => write!(w, ",{x:.1}")?,
-                None => write!(w, ",")?,
+            line.push(',');
+            if let Some(x) = v {
+                push_fixed(&mut line, f64::from(*x), 1);
             }
         }
-        writeln!(w, ",{:.2}", fr.loudness_db)?;
+        line.push(',');
+        push_fixed(&mut line, f64::from(fr.loudness_db), 2);
+        line.push('\n');
+        w.write_all(line.as_bytes())?;
     }
     Ok(())
+}
+
+/// Appends `x` with `decimals` digits after the point, rounded half to even like `{:.N}`
+/// (exactly so for `f32` values at 1 or 2 decimals: `x·10ⁿ` is exact in `f64`).
+fn push_fixed(out: &mut String, x: f64, decimals: u32) {
+    use std::fmt::Write as _;
+    let scale = 10u64.pow(decimals);
+    let v = (x * scale as f64).round_ties_even();
+    if !v.is_finite() || v.abs() >= 9.0e15 {
+        let _ = write!(out, "{x:.prec$}", prec = decimals as usize);
+        return;
+    }
+    if x < 0.0 {
+        out.push('-');
+    }
+    let v = v.abs() as u64;
+    let _ = write!(
+        out,
+        "{}.{:0width$}",
+        v / scale,
+        v % scale,
+        width = decimals as usize
+    );
 }

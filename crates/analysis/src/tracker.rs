@@ -44,7 +44,8 @@ impl Default for TrackerOptions {
 }
 
 const MISSING: u8 = u8::MAX;
-/// At most this many candidates per frame take part (the lowest ones).
+/// At most this many candidates per frame take part (the lowest ones: F1–F3 and one spare,
+/// 35 states; with five, 56 states changed 7 of 18 000 cells of the bench speech).
 const MAX_CANDS: usize = 4;
 
 /// Tracks F1–F3 over frames of candidates (each sorted by frequency). Returns, per frame, the
@@ -114,7 +115,7 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
             ]
         }));
         // Beam: only previous states within BEAM of the best one are continued (a path that
-        // much worse would have to win back more than the cost of leaving two tracks empty).
+        // much worse would have to win back more than the cost of leaving a track empty).
         // They are taken cheapest first: transition costs are never negative, so once a
         // state's own cost reaches the best total so far, no costlier one can win.
         let floor = cost.iter().copied().fold(f64::INFINITY, f64::min);
@@ -185,8 +186,8 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
 }
 
 const NONE: u8 = u8::MAX;
-/// Previous states costlier than the best by more than this are not continued (twice the
-/// default cost of an empty track).
+/// Previous states costlier than the best by more than this are not continued (the default
+/// cost of one empty track; on the bench speech the tracks are the same as with no beam).
 const BEAM: f64 = 4.0;
 
 /// A state as an index into a 6×6×6 table (missing = 5).

@@ -103,6 +103,15 @@ impl WavBlocks {
         })
     }
 
+    /// Mono samples left according to the header.
+    pub(super) fn len_hint(&self) -> u64 {
+        let all = match &self.reader {
+            Reader::Hound(r) => u64::from(r.len()),
+            Reader::Packed { left, .. } => *left,
+        };
+        all / u64::from(self.channels.max(1))
+    }
+
     pub(super) fn next_block(&mut self, max: usize, path: &Path) -> Result<Option<Vec<f32>>> {
         let ch = usize::from(self.channels);
         let want = max.saturating_mul(ch);
