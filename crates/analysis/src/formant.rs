@@ -284,12 +284,14 @@ pub(crate) fn poles_to_candidates(
         if z.im <= 0.0 {
             continue;
         }
-        let r = z.norm();
-        if r > 1.0 {
-            z /= r * r; // 1/conj(z): same angle, radius 1/r
+        let mut r2 = z.norm_sqr();
+        if r2 > 1.0 {
+            z /= r2; // 1/conj(z): same angle, radius 1/r
+            r2 = z.norm_sqr();
         }
         let f = z.im.atan2(z.re).abs() * fs / (2.0 * std::f64::consts::PI);
-        let b = -z.norm().ln() * fs / std::f64::consts::PI;
+        // ln|z| = ½·ln|z|², without the square root.
+        let b = -0.5 * r2.ln() * fs / std::f64::consts::PI;
         if f >= fmin && f <= fmax && b <= max_bw && b.is_finite() {
             out.push(Candidate { f, b });
         }

@@ -243,11 +243,12 @@ impl Qcp {
         let g = &self.gcis;
         let (skip, min_run) = (self.min_skip, self.min_run);
         let run = |k: isize, t: f64| {
-            let a = k + (POSITION_QUOTIENT * t).max(skip).round() as isize;
+            // Positive lengths: `+ 0.5` and truncation round as `round` does, without libm.
+            let a = k + ((POSITION_QUOTIENT * t).max(skip) + 0.5) as isize;
             let len = (DURATION_QUOTIENT * t)
                 .max(min_run)
                 .min(MAX_RUN_QUOTIENT * t);
-            let b = a + len.round() as isize;
+            let b = a + (len + 0.5) as isize;
             (a.clamp(0, n) as usize, b.clamp(0, n) as usize)
         };
         let first_t = (g[1] - g[0]) as f64;
@@ -257,7 +258,7 @@ impl Qcp {
                 self.runs.push(r);
             }
         };
-        push(run(g[0] as isize - first_t.round() as isize, first_t));
+        push(run(g[0] as isize - (first_t + 0.5) as isize, first_t));
         for i in 0..g.len() {
             let t = if i + 1 < g.len() {
                 g[i + 1] - g[i]
