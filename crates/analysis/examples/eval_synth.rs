@@ -1,7 +1,7 @@
 //! Formant accuracy on `$KUCHIPAKU_SHARED/synthvowels` against `truth.csv`, in the README's
 //! protocol (per clip the median of each formant over the frames inside the steady part).
 //!
-//! `cargo run --release -p kuchipaku-analysis --example eval_synth [-- --fixed] [--verbose]`
+//! `cargo run --release -p kuchipaku-analysis --example eval_synth [-- --dir D] [--fixed] [--verbose]`
 
 use kuchipaku_analysis::audio::read_audio;
 use kuchipaku_analysis::formant::{FormantOptions, analyze_formants};
@@ -21,10 +21,15 @@ fn median(v: &mut [f64]) -> Option<f64> {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let shared =
-        PathBuf::from(std::env::var("KUCHIPAKU_SHARED").unwrap_or_else(|_| "/work/shared".into()));
-    let dir = shared.join("synthvowels");
     let args: Vec<String> = std::env::args().collect();
+    // `--dir D`: another set made the same way (`scripts/synth_vowels.py`).
+    let dir = match args.iter().position(|a| a == "--dir") {
+        Some(i) => PathBuf::from(args.get(i + 1).ok_or("--dir needs a folder")?),
+        None => {
+            PathBuf::from(std::env::var("KUCHIPAKU_SHARED").unwrap_or_else(|_| "../shared".into()))
+                .join("synthvowels")
+        }
+    };
     let verbose = args.iter().any(|a| a == "--verbose");
     let mut opts = FormantOptions::default();
     if args.iter().any(|a| a == "--fixed") {

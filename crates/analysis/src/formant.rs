@@ -232,19 +232,21 @@ impl CandidateAnalyser {
         out.clear();
         let start =
             centre - (self.full_len / 2) as isize + self.offset as isize - self.history as isize;
-        extract(x, start, &mut self.buf);
-        let prev = if start > 0 && ((start - 1) as usize) < x.len() {
-            f64::from(x[(start - 1) as usize])
-        } else {
-            0.0
-        };
-        pre_emphasize(&mut self.buf, prev, self.pre_emph_hz, self.fs);
         let z = if let Some(q) = self.qcp.as_mut() {
-            let Some(a) = q.lpc(&self.buf, start) else {
+            // The closed-phase analyser keeps the pre-emphasised signal itself.
+            let alpha = (-2.0 * std::f64::consts::PI * self.pre_emph_hz / self.fs).exp();
+            let Some(a) = q.lpc(x, start, alpha) else {
                 return;
             };
             roots_warm(a, &mut self.quads)
         } else {
+            extract(x, start, &mut self.buf);
+            let prev = if start > 0 && ((start - 1) as usize) < x.len() {
+                f64::from(x[(start - 1) as usize])
+            } else {
+                0.0
+            };
+            pre_emphasize(&mut self.buf, prev, self.pre_emph_hz, self.fs);
             let Some(model) = self.windowed_lpc() else {
                 return;
             };

@@ -98,26 +98,27 @@ impl Qcp {
         }
     }
 
-    /// The QCP model of the frame `x`: `order` samples of history, then the `n` analysed
-    /// samples (pre-emphasised, not windowed); `x[0]` is sample `start` of the signal. `None`
-    /// when even ordinary LPC fails (silence).
-    pub fn lpc(&mut self, x: &[f64], start: isize) -> Option<&[f64]> {
+    /// The model (`[1, a₁, …, a_p]`) of the frame of `x` (the resampled signal) that starts at
+    /// sample `start` with `order` samples of history, then the `n` analysed samples;
+    /// `alpha` is the pre-emphasis coefficient. `None` when even ordinary LPC fails (silence).
+    pub fn lpc(&mut self, x: &[f32], start: isize, alpha: f64) -> Option<&[f64]> {
         let (p, n) = (self.order, self.n);
-        if x.len() != n + p || p > MAX_ORDER {
+        if p > MAX_ORDER {
             return None;
         }
-        let end = start + x.len() as isize;
+        let end = start + (n + p) as isize;
         let have = self.origin + self.y.len() as isize;
         if self.y.is_empty() || start < self.origin || start > have {
             // Not overlapping what is kept: a new stretch.
             self.reset(start);
         }
-        if self.model.is_empty() {
-            self.model = self.ordinary(x)?.a;
-        }
-        self.extend(x, start, end);
+        self.extend_signal(x, end, alpha);
         self.trim(start);
         let b0 = (start - self.origin) as usize + p;
+        if self.model.is_empty() {
+            self.model = self.ordinary(b0)?.a;
+        }
+        self.extend_residual();
         let solved = self.find_gcis(b0)
             && {
                 self.weight_runs();
@@ -125,7 +126,7 @@ impl Qcp {
             }
             && solve(&self.cov, p, &mut self.chol, &mut self.model);
         if !solved {
-            self.model = self.ordinary(x)?.a;
+            self.model = self.ordinary(b0)?.a;
         }
         Some(&self.model)
     }
@@ -137,10 +138,12 @@ impl Qcp {
         self.model.clear();
     }
 
-    /// Autocorrelation LPC of the frame's analysed part under a Hann taper.
-    fn ordinary(&mut self, x: &[f64]) -> Option<Lpc> {
+    /// Autocorrelation LPC of the analysed part (from `b0` in the kept signal) under a Hann
+    /// taper.
+    fn ordinary(&mut self, b0: usize) -> Option<Lpc> {
         let p = self.order;
-        for ((t, v), w) in self.tapered.iter_mut().zip(&x[p..]).zip(&self.taper) {
+        let body = &self.y[b0..b0 + self.n];
+        for ((t, v), w) in self.tapered.iter_mut().zip(body).zip(&self.taper) {
             *t = v * w;
         }
         let mut r = crate::lpc::autocorrelation(&self.tapered, p);
@@ -148,31 +151,42 @@ impl Qcp {
         levinson(&r)
     }
 
-    /// Appends the samples of `x` (starting at absolute `start`) beyond what is kept, with their
-    /// residual under the current model.
-    fn extend(&mut self, x: &[f64], start: isize, end: isize) {
-        let p = self.order;
+    /// Appends the pre-emphasised samples up to absolute `end` (zeros outside `x`).
+    fn extend_signal(&mut self, x: &[f32], end: isize, alpha: f64) {
         let from = self.origin + self.y.len() as isize;
-        if end <= from {
+        let at = |t: isize| {
+            if t >= 0 && (t as usize) < x.len() {
+                f64::from(x[t as usize])
+            } else {
+                0.0
+            }
+        };
+        let mut last = at(from - 1);
+        for t in from..end {
+            let v = at(t);
+            self.y.push(v - alpha * last);
+            last = v;
+        }
+    }
+
+    /// The residual of the samples appended since the last call, under the current model.
+    fn extend_residual(&mut self) {
+        let p = self.order;
+        let len = self.y.len();
+        let first = self.res.len();
+        self.res.resize(len, 0.0);
+        // The first `p` samples of a stretch have no history: residual 0.
+        let first = first.max(p);
+        if first >= len {
             return;
         }
-        let a = &self.model;
-        let old = self.y.len();
-        self.y
-            .extend_from_slice(&x[(from - start) as usize..(end - start) as usize]);
-        let len = self.y.len();
-        // Residual of the new samples: one slice update per coefficient, so it vectorises.
-        // The first `p` samples of a stretch have no history: residual 0.
-        let first = old.max(p);
-        self.res.resize(len, 0.0);
-        if first < len {
-            let y = &self.y;
-            let r = &mut self.res[first..len];
-            r.copy_from_slice(&y[first..len]);
-            for (k, ak) in a.iter().enumerate().skip(1).take(p) {
-                for (e, v) in r.iter_mut().zip(&y[first - k..len - k]) {
-                    *e += ak * v;
-                }
+        let (y, a) = (&self.y, &self.model);
+        let r = &mut self.res[first..len];
+        r.copy_from_slice(&y[first..len]);
+        // One slice update per coefficient, so it vectorises.
+        for (k, ak) in a.iter().enumerate().skip(1).take(p) {
+            for (e, v) in r.iter_mut().zip(&y[first - k..len - k]) {
+                *e += ak * v;
             }
         }
     }
@@ -517,15 +531,15 @@ mod tests {
         f
     }
 
-    /// Runs the analyser over consecutive frames of `y` and returns the last frame's model.
+    /// Runs the analyser over consecutive frames of `y` (no pre-emphasis) and returns the last
+    /// frame's model.
     fn analyse(y: &[f64], q: &mut Qcp) -> Option<Vec<f64>> {
         let (n, p) = (q.n, q.order);
+        let x: Vec<f32> = y.iter().map(|v| *v as f32).collect();
         let mut last = None;
         let mut start = 0;
         while start + n + p <= y.len() {
-            last = q
-                .lpc(&y[start..start + n + p], start as isize)
-                .map(<[f64]>::to_vec);
+            last = q.lpc(&x, start as isize, 0.0).map(<[f64]>::to_vec);
             start += 100;
         }
         last
@@ -544,8 +558,9 @@ mod tests {
             assert!((got - want).abs() < 0.01 * want, "{f:?}");
         }
         // Ordinary LPC of the same frame is bent by the source.
-        let frame = &y[y.len() - 256..];
-        let plain = q.ordinary(frame).expect("lpc");
+        let last = (y.len() - 256) / 100 * 100;
+        let b0 = (last as isize - q.origin) as usize + 6;
+        let plain = q.ordinary(b0).expect("lpc");
         let g = formants_of(&plain.a);
         let err = |v: &[f64]| (v[0] - truth[0].0).abs();
         assert!(g.is_empty() || err(&g) > 5.0 * err(&f), "{g:?} vs {f:?}");
@@ -611,9 +626,13 @@ mod tests {
         assert!(model.iter().all(|v| v.is_finite()) && model[0] == 1.0);
         // Digital silence has none, and a gap starts a new stretch.
         let mut q = Qcp::new(FS, 250, 8);
-        assert!(q.lpc(&[0.0; 258], 0).is_none());
+        let mut x = vec![0.0f32; 10_258];
+        assert!(q.lpc(&x, 0, 0.97).is_none());
         let v = voice(200.0, &[(700.0, 80.0), (1200.0, 90.0)], 258, 1.0);
-        assert!(q.lpc(&v, 10_000).is_some());
+        for (d, s) in x[10_000..].iter_mut().zip(&v) {
+            *d = *s as f32;
+        }
+        assert!(q.lpc(&x, 10_000, 0.97).is_some());
         assert_eq!(q.origin, 10_000);
     }
 }
