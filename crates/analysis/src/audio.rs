@@ -30,10 +30,11 @@ impl Audio {
     /// Wraps mono samples. Non-finite samples are an error here: an [`Audio`] is always finite.
     pub fn new(samples: Vec<f32>, sample_rate: u32) -> Result<Self> {
         check_rate(sample_rate).map_err(Error::Parameter)?;
-        if let Some(i) = samples.iter().position(|s| !s.is_finite()) {
+        if let Some(i) = samples.iter().position(|s| !sane_sample(*s)) {
             return Err(Error::Parameter(format!(
-                "sample {i} is not a finite number ({})",
-                samples[i]
+                "sample {i} is {}: {}",
+                samples[i],
+                insane_why(samples[i])
             )));
         }
         Ok(Self {
@@ -108,6 +109,23 @@ struct ArcBytes(std::sync::Arc<[u8]>);
 impl AsRef<[u8]> for ArcBytes {
     fn as_ref(&self) -> &[u8] {
         &self.0
+    }
+}
+
+/// Largest sample magnitude taken (full scale is 1). Float files may exceed full scale a little
+/// (an unclipped synthesiser peaks at 2–3); a thousand times is no recording, and such values
+/// overflow the resampler's FFT (the fuzzer found 2.6e38 in a float WAV).
+pub const MAX_SAMPLE: f32 = 1000.0;
+
+fn sane_sample(s: f32) -> bool {
+    s.is_finite() && s.abs() <= MAX_SAMPLE
+}
+
+fn insane_why(s: f32) -> &'static str {
+    if s.is_finite() {
+        "more than 1000 times full scale (not audio, or the wrong sample format)"
+    } else {
+        "not a finite number"
     }
 }
 
@@ -243,11 +261,11 @@ impl AudioReader {
             Inner::Other(d) => d.next_block(max, &self.path)?,
         };
         if let Some(b) = &block {
-            if let Some(i) = b.iter().position(|s| !s.is_finite()) {
+            if let Some(i) = b.iter().position(|s| !sane_sample(*s)) {
                 let t = (self.position + i as u64) as f64 / f64::from(self.sample_rate());
                 return Err(audio_err(
                     &self.path,
-                    format!("sample at {t:.4} s is not a finite number ({})", b[i]),
+                    format!("sample at {t:.4} s is {}: {}", b[i], insane_why(b[i])),
                 ));
             }
             self.position += b.len() as u64;

@@ -118,12 +118,21 @@ impl StreamAnalyzer {
     }
 
     /// Feeds audio (mono, at the rate given to [`new`](Self::new)); returns the frames that
-    /// became final. Non-finite samples are taken as 0.
+    /// became final. Non-finite samples are taken as 0, and magnitudes above
+    /// [`MAX_SAMPLE`](crate::audio::MAX_SAMPLE) are clipped to it (a game must not crash on a
+    /// bad buffer).
     pub fn push(&mut self, samples: &[f32]) -> Vec<FrameWeights> {
+        use crate::audio::MAX_SAMPLE;
         self.samples_in += samples.len() as u64;
         let clean: Vec<f32> = samples
             .iter()
-            .map(|v| if v.is_finite() { *v } else { 0.0 })
+            .map(|v| {
+                if v.is_finite() {
+                    v.clamp(-MAX_SAMPLE, MAX_SAMPLE)
+                } else {
+                    0.0
+                }
+            })
             .collect();
         // The resampler only fails on construction-time errors, which `new` has ruled out.
         let y = self.resampler.push(&clean).unwrap_or_default();

@@ -157,6 +157,11 @@ fn unusable_files_are_named_errors() {
             wav_bytes(spec(32, true, 16000, 1), &[0.1, f32::INFINITY]),
             "finite",
         ),
+        (
+            "huge.wav",
+            wav_bytes(spec(32, true, 16000, 1), &[0.1, 1e30, 0.2]),
+            "full scale",
+        ),
     ];
     for (name, bytes, needle) in cases {
         let p = write(name, &bytes);
@@ -174,6 +179,9 @@ fn unusable_files_are_named_errors() {
         .to_string();
     assert!(e.contains("missing.wav"), "{e}");
     assert!(Audio::new(vec![f32::NAN], 16000).is_err());
+    assert!(Audio::new(vec![0.5, -2.5e38], 16000).is_err());
+    // Unclipped synthesis a little over full scale is audio.
+    assert!(Audio::new(vec![0.5, -2.2, 2.9], 16000).is_ok());
     assert!(
         analyze_acoustic(
             &Audio::new(vec![0.0; 10], 16000).expect("a"),
@@ -242,6 +250,17 @@ fn flac_marker_inside_other_bytes_is_an_error() {
     // A RIFF header with a sample rate of 0 behind a prefix: symphonia's WAV reader panics on it.
     let bytes = include_bytes!("data/fuzz_riff_marker_panic.bin");
     assert!(decode_bytes(bytes, Path::new("fuzz.wav")).is_err());
+}
+
+/// A float WAV at an odd rate whose samples reach 2.6e38: the FFT resampler overflowed and
+/// rubato panicked on it (found by the fuzzer). Such values are refused when read.
+#[test]
+fn float_wav_with_absurd_values_is_an_error() {
+    let bytes = include_bytes!("data/fuzz_float_huge_values.bin");
+    let e = decode_bytes(bytes, Path::new("fuzz.wav"))
+        .expect_err("huge")
+        .to_string();
+    assert!(e.contains("fuzz.wav") && e.contains("full scale"), "{e}");
 }
 
 /// 64-bit float WAV (hound cannot read it; symphonia does).

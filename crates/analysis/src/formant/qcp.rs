@@ -9,7 +9,10 @@
 //! 1 from just after each glottal closure instant (GCI) over the first 30 % of the period (the
 //! closed phase of modal voice is 30–50 %), 0 elsewhere. The GCIs are the largest peaks of the
 //! residual of the previous frame's model; the period is the distance between two of them.
-//! Frames without two clear peaks (unvoiced, silence) get ordinary autocorrelation LPC.
+//! Frames without two clear peaks (unvoiced, silence) get ordinary autocorrelation LPC. The
+//! weights take the window's place: a frame is a rectangle of `window_s` (weighting the cycles
+//! by a Hann or Tukey taper as well changed the synthetic errors by 0.1 Hz and made the tracks of
+//! real speech a little less smooth, measured).
 //!
 //! Binary weights make the weighted covariance a sum of plain covariances over runs of
 //! samples: the first row from one pass over the runs, the rest from the shift recursion
