@@ -1,5 +1,6 @@
 //! Roots of real polynomials: Laguerre's method with deflation, then Newton polishing on the
-//! undeflated polynomial (as Praat's `Roots_Polynomial_polish`).
+//! undeflated polynomial (as Praat's `Roots_Polynomial_polish`), for a cold start; frame after
+//! frame, [`roots_warm`] (Bairstow from the previous frame's quadratic factors).
 //!
 //! LPC polynomials have degree 8–14, where Laguerre converges in a handful of iterations from
 //! any start, and complex roots come in conjugate pairs: a complex root is deflated together
