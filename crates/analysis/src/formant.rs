@@ -175,6 +175,8 @@ pub(crate) struct CandidateAnalyser {
     ceiling: f64,
     /// Samples before the window the method reads (the QCP covariance's history).
     history: usize,
+    /// The signal's mean, taken out before the closed-phase fit (see [`Self::with_dc`]).
+    dc: f32,
     qcp: Option<qcp::Qcp>,
     buf: Vec<f64>,
     /// The previous frame's quadratic factors: the start of the next root search.
@@ -211,6 +213,7 @@ impl CandidateAnalyser {
             full_len,
             window,
             history,
+            dc: 0.0,
             qcp: qcp.then(|| qcp::Qcp::new(fs, n, order)),
             pre_emph_hz: opts.pre_emphasis_hz,
             max_bw: opts.max_bandwidth_hz,
@@ -219,6 +222,15 @@ impl CandidateAnalyser {
             buf: vec![0.0; n + history],
             quads: Vec::new(),
         }
+    }
+
+    /// Takes `dc` (the signal's mean) out of the samples before the closed-phase fit. The fit
+    /// runs on short stretches of each cycle, where a constant offset acts like a strong
+    /// low-frequency component: a DC offset of 0.4 moved F1 of a synthetic /u/ by 20–50 Hz.
+    /// (The Burg and autocorrelation paths keep Praat's behaviour: pre-emphasis only.)
+    pub fn with_dc(mut self, dc: f32) -> Self {
+        self.dc = dc;
+        self
     }
 
     /// The samples a frame centred at 0 reads: `lo..hi`.
@@ -235,7 +247,7 @@ impl CandidateAnalyser {
         let z = if let Some(q) = self.qcp.as_mut() {
             // The closed-phase analyser keeps the pre-emphasised signal itself.
             let alpha = (-2.0 * std::f64::consts::PI * self.pre_emph_hz / self.fs).exp();
-            let Some(a) = q.lpc(x, start, alpha) else {
+            let Some(a) = q.lpc(x, start, alpha, self.dc) else {
                 return;
             };
             roots_warm(a, &mut self.quads)
@@ -339,7 +351,7 @@ fn raw_frames(audio: &Audio, opts: &FormantOptions, ceiling: f64) -> Result<RawF
         eff_in,
     );
     let max = loud.iter().copied().fold(-120.0f32, f32::max);
-    let mut an = CandidateAnalyser::new(fs, opts);
+    let mut an = CandidateAnalyser::new(fs, opts).with_dc(mean(&audio.samples));
     let centre = |i: usize| (frame_centre(i, opts.step_s) * fs).round() as isize;
     let poly = if opts.fast_resample && audio.sample_rate != fs_out {
         polyphase::Polyphase::new(audio.sample_rate, fs_out, audio.samples.len())
@@ -373,6 +385,22 @@ fn raw_frames(audio: &Audio, opts: &FormantOptions, ceiling: f64) -> Result<RawF
         candidates,
         loudness_db: loud,
     })
+}
+
+/// Mean of a signal (eight partial sums in `f64`).
+fn mean(x: &[f32]) -> f32 {
+    if x.is_empty() {
+        return 0.0;
+    }
+    let mut acc = [0.0f64; 8];
+    let chunks = x.chunks_exact(8);
+    let tail: f64 = chunks.remainder().iter().map(|v| f64::from(*v)).sum();
+    for ch in chunks {
+        for l in 0..8 {
+            acc[l] += f64::from(ch[l]);
+        }
+    }
+    ((acc.iter().sum::<f64>() + tail) / x.len() as f64) as f32
 }
 
 /// Whether a frame of loudness `l` is silence in a file whose loudest frame is `max` (dB).

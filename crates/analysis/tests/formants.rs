@@ -142,3 +142,41 @@ fn invalid_options_are_errors() {
         assert!(analyze_formants(&audio, &o).is_err());
     }
 }
+
+/// A DC offset (cheap recording chains) or a gain change does not move the formants.
+#[test]
+fn dc_offset_and_level_do_not_move_the_formants() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let audio = read_audio(&dir.join("d05_u.wav")).expect("wav");
+    let medians = |a: &kuchipaku_analysis::audio::Audio| {
+        let frames = analyze_formants(a, &FormantOptions::default()).expect("formants");
+        let steady: Vec<_> = frames
+            .iter()
+            .filter(|f| f.time >= 0.12 && f.time <= 0.4)
+            .collect();
+        [0, 1].map(|k| {
+            median(
+                steady
+                    .iter()
+                    .filter_map(|f| f.f[k].map(f64::from))
+                    .collect(),
+            )
+        })
+    };
+    let clean = medians(&audio);
+    let shifted = kuchipaku_analysis::audio::Audio::new(
+        audio.samples.iter().map(|v| 0.5 * v + 0.4).collect(),
+        audio.sample_rate,
+    )
+    .expect("audio");
+    let moved = medians(&shifted);
+    for k in 0..2 {
+        assert!(
+            (moved[k] - clean[k]).abs() < 0.01 * clean[k],
+            "F{}: {:.0} Hz with DC, {:.0} Hz without",
+            k + 1,
+            moved[k],
+            clean[k]
+        );
+    }
+}

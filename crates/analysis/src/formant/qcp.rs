@@ -103,8 +103,9 @@ impl Qcp {
 
     /// The model (`[1, a₁, …, a_p]`) of the frame of `x` (the resampled signal) that starts at
     /// sample `start` with `order` samples of history, then the `n` analysed samples;
-    /// `alpha` is the pre-emphasis coefficient. `None` when even ordinary LPC fails (silence).
-    pub fn lpc(&mut self, x: &[f32], start: isize, alpha: f64) -> Option<&[f64]> {
+    /// `alpha` is the pre-emphasis coefficient, `dc` taken out of every sample first. `None`
+    /// when even ordinary LPC fails (silence).
+    pub fn lpc(&mut self, x: &[f32], start: isize, alpha: f64, dc: f32) -> Option<&[f64]> {
         let (p, n) = (self.order, self.n);
         if p > MAX_ORDER {
             return None;
@@ -115,7 +116,7 @@ impl Qcp {
             // Not overlapping what is kept: a new stretch.
             self.reset(start);
         }
-        self.extend_signal(x, end, alpha);
+        self.extend_signal(x, end, alpha, dc);
         self.trim(start);
         let b0 = (start - self.origin) as usize + p;
         if self.model.is_empty() {
@@ -154,12 +155,12 @@ impl Qcp {
         levinson(&r)
     }
 
-    /// Appends the pre-emphasised samples up to absolute `end` (zeros outside `x`).
-    fn extend_signal(&mut self, x: &[f32], end: isize, alpha: f64) {
+    /// Appends the pre-emphasised samples (less `dc`) up to absolute `end` (zeros outside `x`).
+    fn extend_signal(&mut self, x: &[f32], end: isize, alpha: f64, dc: f32) {
         let from = self.origin + self.y.len() as isize;
         let at = |t: isize| {
             if t >= 0 && (t as usize) < x.len() {
-                f64::from(x[t as usize])
+                f64::from(x[t as usize] - dc)
             } else {
                 0.0
             }
@@ -542,7 +543,7 @@ mod tests {
         let mut last = None;
         let mut start = 0;
         while start + n + p <= y.len() {
-            last = q.lpc(&x, start as isize, 0.0).map(<[f64]>::to_vec);
+            last = q.lpc(&x, start as isize, 0.0, 0.0).map(<[f64]>::to_vec);
             start += 100;
         }
         last
@@ -630,12 +631,12 @@ mod tests {
         // Digital silence has none, and a gap starts a new stretch.
         let mut q = Qcp::new(FS, 250, 8);
         let mut x = vec![0.0f32; 10_258];
-        assert!(q.lpc(&x, 0, 0.97).is_none());
+        assert!(q.lpc(&x, 0, 0.97, 0.0).is_none());
         let v = voice(200.0, &[(700.0, 80.0), (1200.0, 90.0)], 258, 1.0);
         for (d, s) in x[10_000..].iter_mut().zip(&v) {
             *d = *s as f32;
         }
-        assert!(q.lpc(&x, 10_000, 0.97).is_some());
+        assert!(q.lpc(&x, 10_000, 0.97, 0.0).is_some());
         assert_eq!(q.origin, 10_000);
     }
 }
