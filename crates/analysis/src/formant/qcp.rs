@@ -21,8 +21,8 @@
 //! sample over a stretch of consecutive frames and computed once.
 //!
 //! Measured (median |error| of F1 / F2 over 100 synthetic vowels, f0 90–380 Hz, Hz): Praat
-//! `To Formant (burg)` 18.0 / 23.1, ordinary autocorrelation LPC 17.7 / 19.3, this 0.2 / 0.3
-//! (0.6 / 0.9 and 0.3 / 0.4 on two held-out sets made the same way with other seeds). Real
+//! `To Formant (burg)` 18.0 / 23.1, ordinary autocorrelation LPC 17.7 / 19.3, this 0.1 / 0.3
+//! (0.6 / 0.9 and 0.3 / 0.5 on two held-out sets made the same way with other seeds). Real
 //! voices have less clean closed phases; on them it degrades towards ordinary LPC, not below.
 
 use crate::lpc::{Lpc, levinson};
