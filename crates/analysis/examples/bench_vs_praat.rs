@@ -2,7 +2,8 @@
 //! `To Formant (burg)` through parselmouth (`pip install praat-parselmouth`), on the same 60 s of
 //! speech, one core each. Prints × real time (median of 5 runs).
 //!
-//! `cargo run --release -p kuchipaku-analysis --example bench_vs_praat`
+//! `cargo run --release -p kuchipaku-analysis --example bench_vs_praat [-- FILE.wav ...]`
+//! (the files are concatenated and repeated or cut to 60 s; default: the bundled sentences)
 
 use kuchipaku_analysis::acoustic::{AcousticOptions, analyze_acoustic};
 use kuchipaku_analysis::audio::{Audio, read_audio};
@@ -37,8 +38,16 @@ fn median_time(mut f: impl FnMut()) -> f64 {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/sample");
     let mut s = Vec::new();
-    for f in ["spk1_s01.wav", "spk1_s05.wav"] {
-        s.extend(read_audio(&dir.join(f))?.samples);
+    // `-- FILE.wav ...`: your own speech (16 kHz mono is read as is), else the bundled sentences.
+    let files: Vec<std::path::PathBuf> = match std::env::args().skip(1).collect::<Vec<_>>() {
+        a if a.is_empty() => ["spk1_s01.wav", "spk1_s05.wav"]
+            .iter()
+            .map(|f| dir.join(f))
+            .collect(),
+        a => a.into_iter().map(Into::into).collect(),
+    };
+    for f in &files {
+        s.extend(read_audio(f)?.resampled(16000)?.samples);
     }
     let one = s.clone();
     while s.len() < 60 * 16000 {
