@@ -8,7 +8,7 @@
 //! |z|²), and poles within 50 Hz of 0 or of the ceiling dropped. The default fit is closed-phase
 //! weighted prediction ([`LpcMethod::QuasiClosedPhase`], `formant/qcp.rs`): it leaves the voice
 //! source out of the fit, which is what bends Praat's F1 at high f0 (measured on the synthetic
-//! vowels, median |error| F1 / F2: Praat 18.0 / 23.1 Hz, this 0.1 / 0.3 Hz). Praat's Burg on a
+//! vowels, median |error| F1 / F2: Praat 18.0 / 23.1 Hz, this 0.2 / 0.3 Hz). Praat's Burg on a
 //! Gaussian window, and autocorrelation LPC, remain as [`LpcMethod`]s. Unlike Praat, poles wider
 //! than [`FormantOptions::max_bandwidth_hz`] are dropped, the F1–F3 numbering comes from a
 //! Viterbi tracker with a "missing" choice, and with [`FormantOptions::auto_ceiling`] the ceiling
