@@ -27,8 +27,8 @@
 
 use crate::lpc::{Lpc, levinson};
 
-/// Highest LPC order the method takes (order 2·15 formants).
-pub(crate) const MAX_ORDER: usize = 30;
+/// Highest LPC order the method takes (2 × the 15 formants options allow).
+const MAX_ORDER: usize = 30;
 /// Where the weight starts after a GCI: a fraction of the period, and at least `MIN_SKIP_S`
 /// (the closure's excitation spreads over a few samples, and a GCI is only known to a sample).
 const POSITION_QUOTIENT: f64 = 0.05;
@@ -47,9 +47,9 @@ const PEAK_THRESHOLD: f64 = 0.3;
 /// QCP analyser for one sample rate, frame length and order.
 ///
 /// Frames arrive in time order, overlapping. What does not depend on the frame, the
-/// pre-emphasised signal, the residual, its peaks and the running sums `Σ y[k]·y[k−j]` of the
-/// covariance's first row, is kept per sample over the current stretch of consecutive frames
-/// and computed once; a frame only picks its GCIs, builds its runs and solves.
+/// pre-emphasised signal and its residual, is kept per sample over the current stretch of
+/// consecutive frames and computed once; a frame only picks its GCIs, builds its runs and
+/// solves.
 pub(crate) struct Qcp {
     order: usize,
     n: usize,
