@@ -3,7 +3,9 @@
 //! Saved as versioned, human-readable JSON.
 
 use crate::audio::{Audio, read_audio};
-use crate::features::{ANALYSIS_RATE, FeatureExtractor, N_CEPS, WINDOW_S, window_len};
+use crate::features::{
+    ANALYSIS_RATE, FeatureExtractor, HIGH_SPLIT_HZ, N_CEPS, WINDOW_S, window_len,
+};
 use crate::formant::{FormantOptions, analyze_formants_ceiling};
 use crate::{Error, Result, VOWELS};
 use serde::{Deserialize, Serialize};
@@ -30,7 +32,8 @@ pub struct VowelProfile {
     pub frames: usize,
     /// Mean RMS level of the steady part (dBFS).
     pub loudness_db: f32,
-    /// Mean share of energy above 1 kHz in the steady part (dB); nasal murmurs are far below.
+    /// Mean share of energy above the calibration's `high_split_hz` in the steady part (dB);
+    /// nasal murmurs are far below.
     #[serde(default)]
     pub high_ratio_db: f32,
     /// Median F1–F3 (Hz) of the steady part at the chosen ceiling, for people and checks.
@@ -54,6 +57,15 @@ pub struct Calibration {
     pub level_db: f32,
     /// Formant ceiling (Hz) that gave the steadiest tracks on these recordings.
     pub formant_ceiling_hz: f64,
+    /// Where the high band of the murmur test started when this was made (Hz): the analysis
+    /// of this speaker's speech uses the same. Files from before the field was written used
+    /// 1 kHz.
+    #[serde(default = "legacy_high_split_hz")]
+    pub high_split_hz: f64,
+}
+
+fn legacy_high_split_hz() -> f64 {
+    1000.0
 }
 
 struct Clip {
@@ -226,6 +238,7 @@ impl Calibration {
             mfcc_var: var,
             level_db: clips.iter().map(|c| c.loudness).sum::<f32>() / 5.0,
             formant_ceiling_hz: ceiling,
+            high_split_hz: HIGH_SPLIT_HZ,
         })
     }
 
@@ -270,6 +283,12 @@ impl Calibration {
     }
 
     fn validate(&self) -> std::result::Result<(), String> {
+        if !(self.high_split_hz.is_finite() && (200.0..=2500.0).contains(&self.high_split_hz)) {
+            return Err(format!(
+                "high_split_hz {} is outside 200..=2500 Hz",
+                self.high_split_hz
+            ));
+        }
         if self.analysis_rate != ANALYSIS_RATE || (self.window_s - WINDOW_S).abs() > 1e-9 {
             return Err(format!(
                 "made for {} Hz / {} s analysis, this version uses {ANALYSIS_RATE} Hz / {WINDOW_S} s: calibrate again",
@@ -396,7 +415,7 @@ fn check_formant_order(f: &[[Option<f32>; 3]], high: &[f32], paths: &[&Path; 5])
         && high[1] < high[4]
     {
         log::warn!(
-            "{}: F2 {i:.0} Hz is below /o/ ({o:.0}) and so is its energy above 1 kHz; is it /i/?",
+            "{}: F2 {i:.0} Hz is below /o/ ({o:.0}) and so is its high-band energy; is it /i/?",
             paths[1].display()
         );
     }

@@ -1,6 +1,7 @@
 //! How open the mouth is, from the level envelope and the spectrum: closures of m/b/p (and
 //! silence) are quiet relative to the running speech level, or carry a nasal murmur / voice bar
-//! (energy concentrated below 1 kHz, far from every calibrated vowel).
+//! (energy concentrated below [`HIGH_SPLIT_HZ`](crate::features::HIGH_SPLIT_HZ), far from every
+//! calibrated vowel).
 
 /// Settings of the openness decision: a logistic model
 /// `open = σ(level_weight·rel/10 + high_weight·high/10 + distance_weight·ln d² + bias)` where `rel`

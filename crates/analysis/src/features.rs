@@ -1,6 +1,6 @@
 //! Spectral features of one short frame for vowel and closure decisions: mel-frequency cepstral
 //! coefficients (the spectral envelope shape, independent of level), the level, and the share of
-//! energy above 1 kHz (low in nasal murmurs and voice bars).
+//! energy above [`HIGH_SPLIT_HZ`] (low in nasal murmurs and voice bars).
 //!
 //! All features are computed at [`ANALYSIS_RATE`] on a Hann window of [`WINDOW_S`].
 
@@ -23,6 +23,14 @@ const N_MEL: usize = 48;
 const FFT_LEN: usize = 512;
 const MEL_LO_HZ: f64 = 80.0;
 const MEL_HI_HZ: f64 = 5500.0;
+/// Where the high band of the murmur test starts (Hz). Nasal murmurs and voice bars keep their
+/// energy below it, vowels have F2 (and for back vowels F1's upper skirt) above it. 800 Hz rather
+/// than 1 kHz: on the development speakers both give the same accuracy (closures 90.0 / 90.1 %),
+/// but for deep voices (formants 0.7–0.75 × the corpus voice) /o/ and /u/ put almost nothing
+/// above 1 kHz and murmurs stop standing out (closures 67 % → 84 % on such a speaker, and
+/// 91 → 95 % on a man's formants, measured with `scripts/transform_speakers.py`). Lower still
+/// (650 Hz) hurt high voices (420 Hz f0: 89 → 78 %).
+pub const HIGH_SPLIT_HZ: f64 = 800.0;
 
 /// Features of one frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,7 +38,7 @@ pub struct Features {
     pub mfcc: [f32; N_CEPS],
     /// RMS level in dB re full scale (unweighted window), −120 for digital silence.
     pub loudness_db: f32,
-    /// Energy above 1 kHz over total energy in 80 Hz – 5.5 kHz, dB.
+    /// Energy above the split ([`HIGH_SPLIT_HZ`]) over total energy in 80 Hz – 5.5 kHz, dB.
     pub high_ratio_db: f32,
 }
 
@@ -63,7 +71,20 @@ fn mel_to_hz(m: f64) -> f64 {
 }
 
 impl FeatureExtractor {
+    /// With the high band from [`HIGH_SPLIT_HZ`].
     pub fn new() -> Self {
+        Self::with_split(HIGH_SPLIT_HZ)
+    }
+
+    /// With the high band from `split_hz` (a calibration made with another split, see
+    /// [`Calibration::high_split_hz`](crate::calibration::Calibration::high_split_hz)); clamped
+    /// to the analysed band.
+    pub fn with_split(split_hz: f64) -> Self {
+        let split_hz = if split_hz.is_finite() {
+            split_hz.clamp(2.0 * MEL_LO_HZ, 0.5 * MEL_HI_HZ)
+        } else {
+            HIGH_SPLIT_HZ
+        };
         let fs = f64::from(ANALYSIS_RATE);
         let n = window_len();
         let fft = RealFftPlanner::<f32>::new().plan_fft_forward(FFT_LEN);
@@ -112,7 +133,7 @@ impl FeatureExtractor {
             scratch,
             mel,
             dct,
-            split_bin: (1000.0 / bin_hz).round() as usize,
+            split_bin: (split_hz / bin_hz).round() as usize,
             lo_bin: (MEL_LO_HZ / bin_hz).round() as usize,
             hi_bin: (MEL_HI_HZ / bin_hz).round() as usize,
         }

@@ -99,7 +99,7 @@ impl StreamAnalyzer {
             k,
             sub_step,
             next_sub: 0,
-            extractor: FeatureExtractor::new(),
+            extractor: FeatureExtractor::with_split(cal.high_split_hz),
             model,
             level,
             high_ref: cal.min_high_ratio_db(),

@@ -36,6 +36,25 @@ fn calibration_round_trip_and_contents() {
     assert_eq!(std::fs::read_dir(dir.path()).expect("dir").count(), 1);
     std::fs::write(&path, "{\"version\": 99}").expect("write");
     assert!(Calibration::load(&path).is_err());
+    // A file from before the murmur split was recorded keeps its 1 kHz; a new one has the
+    // current split; a nonsensical split is refused.
+    assert_eq!(
+        cal.high_split_hz,
+        kuchipaku_analysis::features::HIGH_SPLIT_HZ
+    );
+    let mut json: serde_json::Value = serde_json::to_value(&cal).expect("json");
+    json.as_object_mut()
+        .expect("object")
+        .remove("high_split_hz");
+    std::fs::write(&path, json.to_string()).expect("write");
+    assert_eq!(
+        Calibration::load(&path).expect("old file").high_split_hz,
+        1000.0
+    );
+    json["high_split_hz"] = serde_json::json!(-5.0);
+    std::fs::write(&path, json.to_string()).expect("write");
+    let e = Calibration::load(&path).expect_err("bad split").to_string();
+    assert!(e.contains("high_split_hz"), "{e}");
 }
 
 #[test]
