@@ -6,6 +6,13 @@ use crate::calibration::Calibration;
 use crate::features::N_CEPS;
 use crate::{Error, Result};
 
+/// How far sentence vowels are from the centre of the speaker's vowel space, relative to the
+/// calibrated (isolated) ones. Measured, audio alone, right vowel: 1.0 (no reduction) 88.1 % on
+/// the development corpus (spk2 80.5 %) and 89.7 % on eight transformed speakers; 0.6: 89.9 %
+/// (spk2 84.2 %) and 91.9 %, every speaker better; closures 90.0 → 88.9 %. (0.5 was a little
+/// better still; 0.6 keeps the soft weights nearer the calibration.)
+pub const REDUCTION: f32 = 0.6;
+
 /// Calibrated vowel classifier.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VowelModel {
@@ -42,6 +49,21 @@ impl VowelModel {
             return Err(Error::Parameter(
                 "calibration must hold five vowels and their variance".into(),
             ));
+        }
+        // Vowels in connected speech are reduced: shorter, coarticulated, nearer the centre of
+        // the vowel space than the isolated ones of the calibration. The model's means are the
+        // calibrated ones moved towards their centroid by REDUCTION.
+        let shrink = REDUCTION;
+        let mut centre = [0f32; N_CEPS];
+        for m in &means {
+            for (c, v) in centre.iter_mut().zip(m) {
+                *c += v / 5.0;
+            }
+        }
+        for m in means.iter_mut() {
+            for (v, c) in m.iter_mut().zip(&centre) {
+                *v = c + shrink * (*v - c);
+            }
         }
         let mut inv_var = [0f32; N_CEPS];
         for (iv, v) in inv_var.iter_mut().zip(&cal.mfcc_var) {
