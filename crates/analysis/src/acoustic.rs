@@ -3,7 +3,7 @@
 //! framing (window and step follow the fps) and the latency.
 
 use crate::Result;
-use crate::audio::Audio;
+use crate::audio::{Audio, AudioReader};
 use crate::calibration::Calibration;
 use crate::closure::ClosureOptions;
 use crate::frame::frame_count;
@@ -38,17 +38,45 @@ pub fn analyze_acoustic(audio: &Audio, opts: &AcousticOptions) -> Result<Track> 
     let mut an = StreamAnalyzer::new(audio.sample_rate, opts.clone())?;
     let mut frames = an.push(&audio.samples);
     frames.extend(an.finish());
-    let n = frame_count(audio.duration_s(), 1.0 / opts.fps);
+    Ok(track_of(frames, audio.duration_s(), opts))
+}
+
+/// [`analyze_acoustic`] on a file, read block by block: memory stays bounded by the track (a
+/// few bytes per frame), not the audio, so a 3-hour recording is no problem. The same numbers as
+/// reading the file whole.
+pub fn analyze_acoustic_file(path: &std::path::Path, opts: &AcousticOptions) -> Result<Track> {
+    let mut reader = AudioReader::open(path)?;
+    let rate = reader.sample_rate();
+    let mut an = StreamAnalyzer::new(rate, opts.clone())?;
+    let mut frames = Vec::new();
+    let mut samples = 0u64;
+    while let Some(block) = reader.next_block(1 << 16)? {
+        samples += block.len() as u64;
+        frames.extend(an.push(&block));
+    }
+    if samples == 0 {
+        return Err(crate::audio::audio_err(path, "contains no audio samples"));
+    }
+    frames.extend(an.finish());
+    Ok(track_of(frames, samples as f64 / f64::from(rate), opts))
+}
+
+fn track_of(
+    mut frames: Vec<crate::stream::FrameWeights>,
+    duration_s: f64,
+    opts: &AcousticOptions,
+) -> Track {
+    let n = frame_count(duration_s, 1.0 / opts.fps);
     frames.truncate(n);
-    Ok(Track {
+    Track {
         version: TRACK_VERSION,
         fps: opts.fps,
-        duration_s: audio.duration_s(),
+        duration_s,
         lead_ms: 0.0,
         shapes: default_shapes(),
         weights: frames.iter().map(|f| f.weights.to_vec()).collect(),
         loudness_db: frames.iter().map(|f| f.loudness_db).collect(),
         keys: None,
         source: TrackSource::default(),
-    })
+    }
 }

@@ -4,7 +4,7 @@
 //! by content), repairs Julius's zero stripping if asked, and runs the timing model with the
 //! acoustic track informing vowel openness. Keys are reduced when `max_error` is given.
 
-use crate::acoustic::{AcousticOptions, analyze_acoustic};
+use crate::acoustic::{AcousticOptions, analyze_acoustic_file};
 use crate::align::{Format, check_duration, read_alignment};
 use crate::calibration::Calibration;
 use crate::julius;
@@ -69,25 +69,27 @@ impl Default for AnalyzeOptions {
 const JULIUS_RATE: u32 = 16_000;
 
 /// The zero runs Julius deleted from this audio, and whether they are exact (the file is the
-/// 16 kHz 16-bit WAV Julius read) or found on a 16-bit rendering of the decoded audio.
-fn zero_runs(path: &Path, audio: &crate::audio::Audio) -> (Vec<julius::ZeroRun>, bool) {
+/// 16 kHz 16-bit WAV Julius read) or found on a 16-bit rendering of the decoded audio (only
+/// then is the audio decoded whole).
+fn zero_runs(path: &Path) -> Result<(Vec<julius::ZeroRun>, bool)> {
     if let Ok((samples, rate)) = julius::read_i16(path)
         && rate == JULIUS_RATE
     {
-        return (julius::find_zero_runs(&samples), true);
+        return Ok((julius::find_zero_runs(&samples), true));
     }
+    let audio = crate::audio::read_audio(path)?;
     let at16 = if audio.sample_rate == JULIUS_RATE {
         None
     } else {
         audio.resampled(JULIUS_RATE).ok()
     };
-    let src = at16.as_ref().unwrap_or(audio);
+    let src = at16.as_ref().unwrap_or(&audio);
     let samples: Vec<i16> = src
         .samples
         .iter()
         .map(|x| (f64::from(*x) * 32767.0).round().clamp(-32768.0, 32767.0) as i16)
         .collect();
-    (julius::find_zero_runs(&samples), false)
+    Ok((julius::find_zero_runs(&samples), false))
 }
 
 /// Analyses `audio_path` into a track (see the module docs). Warnings (tolerated alignment
@@ -98,16 +100,16 @@ pub fn analyze(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Track> {
     {
         return Err(Error::Parameter(format!("max_error must be ≥ 0, got {e}")));
     }
-    let audio = crate::audio::read_audio(audio_path)?;
-    let duration = audio.duration_s();
-    let acoustic = analyze_acoustic(
-        &audio,
+    // Block by block: memory follows the track, not the audio (a 3-hour line is fine).
+    let acoustic = analyze_acoustic_file(
+        audio_path,
         &AcousticOptions {
             fps: opts.fps,
             calibration: opts.calibration.clone(),
             ..AcousticOptions::default()
         },
     )?;
+    let duration = acoustic.duration_s;
     let mut track = match &opts.alignment {
         None => acoustic,
         Some(path) => {
@@ -124,7 +126,7 @@ pub fn analyze(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Track> {
             let is_julius = al.format == Format::JuliusPalign
                 || al.format == Format::Lab && julius::looks_like_kit(&al);
             if is_julius {
-                let (runs, exact) = zero_runs(audio_path, &audio);
+                let (runs, exact) = zero_runs(audio_path)?;
                 if runs.is_empty() {
                     // Nothing was stripped: the labels are on the audio's timeline already.
                 } else if opts.julius_fix {

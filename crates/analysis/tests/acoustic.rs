@@ -218,3 +218,28 @@ fn default_calibration_is_usable() {
     assert_eq!(t.len(), 60);
     assert_eq!(t.shapes, kuchipaku_analysis::default_shapes());
 }
+
+/// Reading the file block by block gives the same track as reading it whole.
+#[test]
+fn file_analysis_streams_to_the_same_track() {
+    let path = sample().join("spk1_s01.wav");
+    let opts = kuchipaku_analysis::acoustic::AcousticOptions {
+        fps: 30.0,
+        calibration: Some(calibration()),
+        ..Default::default()
+    };
+    let whole = kuchipaku_analysis::acoustic::analyze_acoustic(
+        &kuchipaku_analysis::audio::read_audio(&path).expect("wav"),
+        &opts,
+    )
+    .expect("whole");
+    let streamed = kuchipaku_analysis::acoustic::analyze_acoustic_file(&path, &opts).expect("file");
+    assert_eq!(whole, streamed);
+    let dir = tempfile::tempdir().expect("tmp");
+    let empty = dir.path().join("empty.wav");
+    std::fs::write(&empty, []).expect("write");
+    let e = kuchipaku_analysis::acoustic::analyze_acoustic_file(&empty, &opts)
+        .expect_err("empty")
+        .to_string();
+    assert!(e.contains("empty.wav"), "{e}");
+}
