@@ -49,6 +49,10 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
         "Face view",
         "drag: orbit, wheel: zoom, double-click: reset camera",
     ),
+    (
+        "Control points",
+        "toolbar toggle; drag a handle: key its x/y offset (ΔM) at the playhead, one undo step",
+    ),
 ];
 
 /// The face renders at this fraction of the view's resolution while playing: on a software
