@@ -153,12 +153,6 @@ pub struct FormantFrame {
     pub loudness_db: f32,
 }
 
-/// Per-frame raw analysis at one ceiling: candidates and loudness.
-pub(crate) struct RawFrames {
-    pub candidates: Vec<Vec<Candidate>>,
-    pub loudness_db: Vec<f32>,
-}
-
 /// Reusable LPC → candidates analyser for one sample rate and settings.
 pub(crate) struct CandidateAnalyser {
     fs: f64,
@@ -177,6 +171,8 @@ pub(crate) struct CandidateAnalyser {
     history: usize,
     /// The signal's mean, taken out before the closed-phase fit (see [`Self::with_dc`]).
     dc: f32,
+    /// The pre-emphasis filter's coefficient, `exp(−2π·pre_emph_hz/fs)`.
+    pre_emph_alpha: f64,
     qcp: Option<qcp::Qcp>,
     buf: Vec<f64>,
     /// The previous frame's quadratic factors: the start of the next root search.
@@ -214,6 +210,7 @@ impl CandidateAnalyser {
             window,
             history,
             dc: 0.0,
+            pre_emph_alpha: (-2.0 * std::f64::consts::PI * opts.pre_emphasis_hz / fs).exp(),
             qcp: qcp.then(|| qcp::Qcp::new(fs, n, order)),
             pre_emph_hz: opts.pre_emphasis_hz,
             max_bw: opts.max_bandwidth_hz,
@@ -246,8 +243,7 @@ impl CandidateAnalyser {
             centre - (self.full_len / 2) as isize + self.offset as isize - self.history as isize;
         let z = if let Some(q) = self.qcp.as_mut() {
             // The closed-phase analyser keeps the pre-emphasised signal itself.
-            let alpha = (-2.0 * std::f64::consts::PI * self.pre_emph_hz / self.fs).exp();
-            let Some(a) = q.lpc(x, start, alpha, self.dc) else {
+            let Some(a) = q.lpc(x, start, self.pre_emph_alpha, self.dc) else {
                 return;
             };
             roots_warm(a, &mut self.quads)
@@ -337,21 +333,51 @@ pub(crate) fn loudness_db(x: &[f32], centres: impl Iterator<Item = isize>, len: 
         .collect()
 }
 
-fn raw_frames(audio: &Audio, opts: &FormantOptions, ceiling: f64) -> Result<RawFrames> {
+/// What the analysis at every ceiling shares: each frame's loudness (on the input signal: it
+/// does not need the resampled one, so the gate comes first and silent frames cost nothing but
+/// their loudness), the loudest frame, and the signal's mean.
+struct Gate {
+    loudness_db: Vec<f32>,
+    max_db: f32,
+    dc: f32,
+}
+
+impl Gate {
+    fn new(audio: &Audio, opts: &FormantOptions) -> Self {
+        let fs_in = f64::from(audio.sample_rate);
+        let n = frame_count(audio.duration_s(), opts.step_s);
+        let eff_in = ((opts.window_s * fs_in).round() as usize).max(1);
+        let loudness_db = loudness_db(
+            &audio.samples,
+            (0..n).map(|i| (frame_centre(i, opts.step_s) * fs_in).round() as isize),
+            eff_in,
+        );
+        let max_db = loudness_db.iter().copied().fold(-120.0f32, f32::max);
+        let dc = if opts.method == LpcMethod::QuasiClosedPhase {
+            mean(&audio.samples)
+        } else {
+            0.0
+        };
+        Self {
+            loudness_db,
+            max_db,
+            dc,
+        }
+    }
+}
+
+/// Formant candidates of every frame at one ceiling.
+fn raw_frames(
+    audio: &Audio,
+    opts: &FormantOptions,
+    gate: &Gate,
+    ceiling: f64,
+) -> Result<Vec<Vec<Candidate>>> {
     let fs_out = (2.0 * ceiling).round() as u32;
     let fs = f64::from(fs_out);
-    let fs_in = f64::from(audio.sample_rate);
-    let n = frame_count(audio.duration_s(), opts.step_s);
-    // Loudness on the input signal: it does not need the resampled one, so the gate can come
-    // first and silent frames cost nothing but their loudness.
-    let eff_in = ((opts.window_s * fs_in).round() as usize).max(1);
-    let loud = loudness_db(
-        &audio.samples,
-        (0..n).map(|i| (frame_centre(i, opts.step_s) * fs_in).round() as isize),
-        eff_in,
-    );
-    let max = loud.iter().copied().fold(-120.0f32, f32::max);
-    let mut an = CandidateAnalyser::new(fs, opts).with_dc(mean(&audio.samples));
+    let n = gate.loudness_db.len();
+    let (loud, max) = (&gate.loudness_db, gate.max_db);
+    let mut an = CandidateAnalyser::new(fs, opts).with_dc(gate.dc);
     let centre = |i: usize| (frame_centre(i, opts.step_s) * fs).round() as isize;
     let poly = if opts.fast_resample && audio.sample_rate != fs_out {
         polyphase::Polyphase::new(audio.sample_rate, fs_out, audio.samples.len())
@@ -381,10 +407,7 @@ fn raw_frames(audio: &Audio, opts: &FormantOptions, ceiling: f64) -> Result<RawF
             candidates.push(cands);
         }
     }
-    Ok(RawFrames {
-        candidates,
-        loudness_db: loud,
-    })
+    Ok(candidates)
 }
 
 /// Mean of a signal (eight partial sums in `f64`).
@@ -430,7 +453,7 @@ fn path_stress(tracks: &[[Option<Candidate>; 3]], voiced: &[bool]) -> f64 {
 }
 
 /// Stress, raw frames, tracks and ceiling of the best ceiling so far.
-type Best = (f64, RawFrames, Vec<[Option<Candidate>; 3]>, f64);
+type Best = (f64, Vec<[Option<Candidate>; 3]>, f64);
 
 /// Formant analysis of a whole signal: F1–F3 and bandwidths per frame, plus loudness.
 ///
@@ -455,11 +478,12 @@ pub fn analyze_formants_ceiling(
     } else {
         vec![opts.max_formant_hz]
     };
+    let gate = Gate::new(audio, opts);
     let mut best: Option<Best> = None;
     for &c in &ceilings {
-        let raw = raw_frames(audio, opts, c)?;
-        let tracks = track(&raw.candidates, &opts.tracker);
-        let voiced: Vec<bool> = raw.candidates.iter().map(|c| !c.is_empty()).collect();
+        let candidates = raw_frames(audio, opts, &gate, c)?;
+        let tracks = track(&candidates, &opts.tracker);
+        let voiced: Vec<bool> = candidates.iter().map(|c| !c.is_empty()).collect();
         let stress = if ceilings.len() > 1 {
             path_stress(&tracks, &voiced)
         } else {
@@ -467,10 +491,10 @@ pub fn analyze_formants_ceiling(
         };
         log::debug!("ceiling {c} Hz: stress {stress:.4}");
         if best.as_ref().is_none_or(|b| stress < b.0) {
-            best = Some((stress, raw, tracks, c));
+            best = Some((stress, tracks, c));
         }
     }
-    let Some((_, raw, tracks, ceiling)) = best else {
+    let Some((_, tracks, ceiling)) = best else {
         return Ok((Vec::new(), opts.max_formant_hz));
     };
     let frames = tracks
@@ -480,7 +504,7 @@ pub fn analyze_formants_ceiling(
             time: frame_centre(i, opts.step_s),
             f: tr.map(|c| c.map(|c| c.f as f32)),
             b: tr.map(|c| c.map(|c| c.b as f32)),
-            loudness_db: raw.loudness_db[i],
+            loudness_db: gate.loudness_db[i],
         })
         .collect();
     Ok((frames, ceiling))
