@@ -30,6 +30,20 @@ pub enum Error {
         line: usize,
         message: String,
     },
+    /// An acoustic model file (Julius `.binhmm`, HTK MMF) is malformed or unsupported.
+    #[error("{path}: {message}")]
+    Model { path: PathBuf, message: String },
+    /// A transcript cannot be turned into phones; `position` is the 1-based character index.
+    #[error("{source_name}: character {position} `{character}`: {message}")]
+    Transcript {
+        source_name: String,
+        position: usize,
+        character: String,
+        message: String,
+    },
+    /// The transcript does not fit the audio (forced alignment failed or fits badly).
+    #[error("{source_name}: {message}")]
+    Mismatch { source_name: String, message: String },
     /// A parameter is out of range (fps, step, ceiling, …).
     #[error("invalid parameter: {0}")]
     Parameter(String),

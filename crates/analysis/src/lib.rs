@@ -52,6 +52,7 @@
 //! | [`track`] | the result: weights per animation frame |
 
 pub mod acoustic;
+pub mod am;
 pub mod align;
 pub mod audio;
 pub mod calibration;
