@@ -1,0 +1,202 @@
+//! Audio without a transcript: the best phone sequence through a loop of every phone, shaped by
+//! Japanese syllable structure, for any voice (the model is speaker-independent: no calibration).
+//!
+//! The loop allows what Japanese allows: a consonant is followed by a vowel (`q`, the geminate,
+//! by a consonant); vowels, `N` and pauses by anything; `silB` opens and `silE` closes the
+//! utterance, `sp` is a pause inside it. Every phone entered pays an insertion penalty, which
+//! keeps the decoder from splitting vowels into runs of short phones. The result is an ordinary
+//! [`Alignment`] that the timing model turns into mouth shapes, as it does a real aligner's.
+
+use super::aligner::{AlignedPhone, DEFAULT_OFFSET_MS, PhoneAlignment};
+use super::decode::{Network, Node, SearchOptions, viterbi};
+use super::model::AcousticModel;
+use crate::{Error, Result};
+
+/// Settings of [`decode_features`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopOptions {
+    pub search: SearchOptions,
+    /// Log penalty paid on entering any phone.
+    pub insertion_penalty: f32,
+    /// Extra log penalty for entering a consonant (they are short and easily inserted).
+    pub consonant_penalty: f32,
+    /// Time of a boundary at frame `f`: `f · shift + offset_ms` (as the aligner's).
+    pub offset_ms: f64,
+}
+
+impl Default for LoopOptions {
+    fn default() -> Self {
+        Self {
+            search: SearchOptions { beam: 200.0 },
+            insertion_penalty: -6.0,
+            consonant_penalty: -2.0,
+            offset_ms: DEFAULT_OFFSET_MS,
+        }
+    }
+}
+
+/// What a phone may be followed by.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Vowel,
+    Consonant,
+    Nasal,
+    Geminate,
+    Pause,
+    Begin,
+    End,
+}
+
+fn kind(name: &str) -> Kind {
+    match name {
+        "silB" => Kind::Begin,
+        "silE" => Kind::End,
+        "sp" => Kind::Pause,
+        "N" => Kind::Nasal,
+        "q" => Kind::Geminate,
+        _ if matches!(name.trim_end_matches(':'), "a" | "i" | "u" | "e" | "o") => Kind::Vowel,
+        _ => Kind::Consonant,
+    }
+}
+
+fn may_follow(a: Kind, b: Kind) -> bool {
+    use Kind::*;
+    match (a, b) {
+        (_, Begin) | (End, _) => false,
+        (Begin, Vowel | Consonant | End) => true,
+        (Begin, _) => false,
+        (Consonant, Vowel) => true,
+        (Consonant, _) => false,
+        (Geminate, Consonant) => true,
+        (Geminate, _) => false,
+        (Vowel, _) => true,
+        (Nasal, Nasal | Geminate) => false,
+        (Nasal, _) => true,
+        (Pause, Pause | Nasal | Geminate) => false,
+        (Pause, _) => true,
+    }
+}
+
+/// The phone-loop network over every model in `model` (silB/silE required).
+pub fn network(model: &AcousticModel, opts: &LoopOptions) -> Result<Network> {
+    let kinds: Vec<Kind> = model.hmms.iter().map(|h| kind(&h.name)).collect();
+    let begin = kinds.iter().position(|k| *k == Kind::Begin);
+    let end = kinds.iter().position(|k| *k == Kind::End);
+    let (Some(begin), Some(end)) = (begin, end) else {
+        return Err(Error::Parameter(
+            "the acoustic model needs silB and silE for the phone loop".into(),
+        ));
+    };
+    let nodes = (0..model.hmms.len())
+        .map(|a| Node {
+            hmm: a,
+            next: (0..model.hmms.len())
+                .filter(|&b| may_follow(kinds[a], kinds[b]))
+                .map(|b| {
+                    let pen = match kinds[b] {
+                        Kind::Consonant | Kind::Geminate => {
+                            opts.insertion_penalty + opts.consonant_penalty
+                        }
+                        Kind::End => 0.0,
+                        _ => opts.insertion_penalty,
+                    };
+                    (b, pen)
+                })
+                .collect(),
+        })
+        .collect();
+    Ok(Network {
+        nodes,
+        starts: vec![(begin, 0.0)],
+        finals: vec![end],
+    })
+}
+
+/// Decodes feature frames (the model's front end) into phones; `duration_s` is the audio's
+/// length, `source` names it in messages.
+pub fn decode_features(
+    model: &AcousticModel,
+    frames: &[f32],
+    dim: usize,
+    duration_s: f64,
+    opts: &LoopOptions,
+    source: &str,
+) -> Result<PhoneAlignment> {
+    let net = network(model, opts)?;
+    let t_len = frames.len() / dim.max(1);
+    let shift_s = model.conditions.shift as f64 / f64::from(model.conditions.sample_rate);
+    let silence = |d: f64| PhoneAlignment {
+        phones: vec![AlignedPhone {
+            phone: "silB".into(),
+            start: 0.0,
+            end: d,
+            frames: t_len,
+            log_likelihood: 0.0,
+            misfit_per_frame: 0.0,
+        }],
+        log_likelihood: 0.0,
+        warnings: Vec::new(),
+    };
+    if t_len < 8 {
+        return Ok(silence(duration_s));
+    }
+    let mut search = opts.search;
+    let path = loop {
+        if let Some(p) = viterbi(model, &net, frames, dim, search) {
+            break p;
+        }
+        if search.beam > 5000.0 {
+            log::warn!("{source}: the phone loop found no path; treated as silence");
+            return Ok(silence(duration_s));
+        }
+        search.beam *= 4.0;
+    };
+    let offset_s = opts.offset_ms / 1000.0;
+    let time = |f: usize| -> f64 {
+        if f == 0 {
+            0.0
+        } else if f >= t_len {
+            duration_s
+        } else {
+            (f as f64 * shift_s + offset_s).clamp(0.0, duration_s)
+        }
+    };
+    let phones = path
+        .segments
+        .iter()
+        .filter(|s| s.end > s.start)
+        .map(|s| AlignedPhone {
+            phone: model.hmms[net.nodes[s.node].hmm].name.clone(),
+            start: time(s.start),
+            end: time(s.end),
+            frames: s.end - s.start,
+            log_likelihood: s.score,
+            misfit_per_frame: 0.0,
+        })
+        .collect();
+    Ok(PhoneAlignment {
+        phones,
+        log_likelihood: path.score,
+        warnings: Vec::new(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn syllables_follow_japanese_rules() {
+        use Kind::*;
+        assert!(may_follow(Consonant, Vowel));
+        assert!(!may_follow(Consonant, Consonant));
+        assert!(may_follow(Geminate, Consonant));
+        assert!(!may_follow(Geminate, Vowel));
+        assert!(may_follow(Vowel, Nasal));
+        assert!(!may_follow(Nasal, Nasal));
+        assert!(!may_follow(End, Vowel));
+        assert_eq!(kind("a:"), Vowel);
+        assert_eq!(kind("ky"), Consonant);
+        assert_eq!(kind("N"), Nasal);
+    }
+}
