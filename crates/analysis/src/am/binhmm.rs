@@ -37,12 +37,13 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use super::model::{AcousticModel, AnalysisConditions, Gaussian, Hmm, ParamKind, State, Transitions};
+use super::model::{
+    AcousticModel, AnalysisConditions, Gaussian, Hmm, ParamKind, State, Transitions,
+};
 use crate::{Error, Result};
 
-/// Julius's `log(0)` stand-in.
-const LOG_ZERO: f32 = -1_000_000.0;
-/// Stored logs at or below this are taken as "no arc" / "zero weight".
+/// Stored logs at or below this are taken as "no arc" / "zero weight" (Julius writes `LOG_ZERO`,
+/// -1000000).
 const LOG_ZERO_THRESHOLD: f32 = -100_000.0;
 /// Julius's stream-size table length.
 const MAX_STREAMS: usize = 50;
@@ -62,7 +63,8 @@ const VALUE_VERSION: i16 = 3;
 
 /// The bundled acoustic model: the Julius segmentation kit's monophones (MIT, see
 /// `assets/models/License.md`).
-static BUNDLED_BYTES: &[u8] = include_bytes!("../../../../assets/models/hmmdefs_monof_mix16_gid.binhmm");
+static BUNDLED_BYTES: &[u8] =
+    include_bytes!("../../../../assets/models/hmmdefs_monof_mix16_gid.binhmm");
 /// The name the bundled model's errors carry.
 const BUNDLED_NAME: &str = "assets/models/hmmdefs_monof_mix16_gid.binhmm (bundled)";
 
@@ -158,7 +160,11 @@ impl<'a> Cursor<'a> {
         let b = self.take(4, what)?;
         let v = f32::from_be_bytes([b[0], b[1], b[2], b[3]]);
         if !v.is_finite() {
-            return Err(format!("{} is not finite ({v}) at byte {}", what(), self.pos - 4));
+            return Err(format!(
+                "{} is not finite ({v}) at byte {}",
+                what(),
+                self.pos - 4
+            ));
         }
         Ok(v)
     }
@@ -223,7 +229,7 @@ impl<'a> Cursor<'a> {
         let n = self.u32(&|| format!("the number of {what}"))? as usize;
         if n.saturating_mul(min_record) > self.remaining() {
             return Err(format!(
-                "the file claims {n} {what} at byte {at}, more than the {} bytes left can hold",
+                "truncated or corrupt: the file claims {n} {what} at byte {at}, more than the {} bytes left can hold",
                 self.remaining()
             ));
         }
@@ -261,13 +267,19 @@ pub(crate) fn kind_from_code(code: u16) -> Res<ParamKind> {
     use kind_bits::*;
     let base = code & BASE;
     if base > MAX_BASE {
-        return Err(format!("unknown HTK parameter base type {base} (kind 0x{code:04x})"));
+        return Err(format!(
+            "unknown HTK parameter base type {base} (kind 0x{code:04x})"
+        ));
     }
     if code & C != 0 {
-        return Err(format!("compressed parameter kind (_C, 0x{code:04x}) is not supported"));
+        return Err(format!(
+            "compressed parameter kind (_C, 0x{code:04x}) is not supported"
+        ));
     }
     if code & 0xc000 != 0 {
-        return Err(format!("unsupported parameter kind qualifier bits in 0x{code:04x}"));
+        return Err(format!(
+            "unsupported parameter kind qualifier bits in 0x{code:04x}"
+        ));
     }
     Ok(ParamKind {
         base,
@@ -308,11 +320,13 @@ pub(crate) fn base_coefficients(kind: ParamKind, vec_size: usize) -> Res<usize> 
         return Err("parameter kind has _N without _E or _0".into());
     }
     if kind.no_abs_energy && !kind.delta {
-        return Err("parameter kind has _N without _D (nothing would be left of the energy)".into());
+        return Err(
+            "parameter kind has _N without _D (nothing would be left of the energy)".into(),
+        );
     }
     let total = vec_size + usize::from(kind.no_abs_energy);
     let extra = usize::from(kind.energy) + usize::from(kind.c0);
-    if total % blocks != 0 || total / blocks <= extra {
+    if !total.is_multiple_of(blocks) || total / blocks <= extra {
         return Err(format!(
             "vector size {vec_size} does not fit parameter kind {}",
             super::mmf::kind_name(kind)
@@ -459,7 +473,10 @@ fn read_pdf(
         });
     }
     if mix <= 0 {
-        return Err(format!("{} at byte {at}: mixture count {mix} is not positive", what()));
+        return Err(format!(
+            "{} at byte {at}: mixture count {mix} is not positive",
+            what()
+        ));
     }
     let mix = mix as usize;
     let raw = cur.take(mix * 4, &|| format!("{}: Gaussian indices", what()))?;
@@ -576,10 +593,14 @@ fn parse(bytes: &[u8]) -> Res<AcousticModel> {
     let dur = cur.i16(&w("the duration kind"))?;
     let kind_code = cur.i16(&w("the parameter kind"))? as u16;
     if nstream != 1 {
-        return Err(format!("{nstream} streams: only single-stream models are supported"));
+        return Err(format!(
+            "{nstream} streams: only single-stream models are supported"
+        ));
     }
     if vec_size <= 0 || vec_size as usize > MAX_VEC_SIZE {
-        return Err(format!("vector size {vec_size} is out of range (1 to {MAX_VEC_SIZE})"));
+        return Err(format!(
+            "vector size {vec_size} is out of range (1 to {MAX_VEC_SIZE})"
+        ));
     }
     let vec_size = vec_size as usize;
     if vsize[0] as usize != vec_size || vsize[0] <= 0 {
@@ -592,10 +613,16 @@ fn parse(bytes: &[u8]) -> Res<AcousticModel> {
         0 => {}
         1 => return Err("covariance kind INVDIAGC is not supported (Julius reads DIAGC)".into()),
         2 => return Err("full covariances (FULLC) are not supported".into()),
-        c => return Err(format!("covariance kind {c} is not supported (only diagonal)")),
+        c => {
+            return Err(format!(
+                "covariance kind {c} is not supported (only diagonal)"
+            ));
+        }
     }
     if dur != 0 {
-        return Err(format!("duration model kind {dur} is not supported (only NULLD)"));
+        return Err(format!(
+            "duration model kind {dur} is not supported (only NULLD)"
+        ));
     }
     let kind = kind_from_code(kind_code)?;
     let derived = conditions_for(kind, vec_size)?;
@@ -660,7 +687,7 @@ fn parse(bytes: &[u8]) -> Res<AcousticModel> {
             } else {
                 (1.0 / f64::from(x)) as f32
             };
-            if !(x > 0.0) || !iv.is_finite() || !(iv > 0.0) {
+            if x.is_nan() || x <= 0.0 || !iv.is_finite() || iv <= 0.0 {
                 return Err(format!(
                     "variance vector {v}: element {k} ({x}{}) is not a positive finite variance",
                     if inverted { ", stored inverted" } else { "" }
@@ -770,11 +797,16 @@ fn parse(bytes: &[u8]) -> Res<AcousticModel> {
     let mut hmms = Vec::with_capacity(n_hmm);
     for h in 0..n_hmm {
         let what = || format!("HMM {h}");
-        let name = cur.name(&what)?.ok_or_else(|| format!("HMM {h} has no name"))?;
+        let name = cur
+            .name(&what)?
+            .ok_or_else(|| format!("HMM {h} has no name"))?;
         let what = || format!("HMM {h} `{name}`");
         let n = cur.i16(&what)?;
         if n < 3 || n as usize > MAX_HMM_STATES {
-            return Err(format!("{}: {n} states (3 to {MAX_HMM_STATES} expected)", what()));
+            return Err(format!(
+                "{}: {n} states (3 to {MAX_HMM_STATES} expected)",
+                what()
+            ));
         }
         let n = n as usize;
         let raw = cur.take(n * 4, &what)?;
@@ -882,7 +914,9 @@ pub(crate) fn check_model(model: &AcousticModel) -> Res<()> {
         }
         let total: f64 = st.log_weights.iter().map(|w| f64::from(*w).exp()).sum();
         if (total - 1.0).abs() > ROW_SUM_TOLERANCE {
-            return Err(format!("state {s}: mixture weights sum to {total:.4}, not 1"));
+            return Err(format!(
+                "state {s}: mixture weights sum to {total:.4}, not 1"
+            ));
         }
         for (k, g) in st.mixtures.iter().enumerate() {
             if g.mean.len() != dim || g.inv_var.len() != dim {
@@ -896,14 +930,39 @@ pub(crate) fn check_model(model: &AcousticModel) -> Res<()> {
                 || g.mean.iter().any(|v| !v.is_finite())
                 || g.inv_var.iter().any(|v| !(v.is_finite() && *v > 0.0))
             {
-                return Err(format!("state {s}, mixture {k}: non-finite or non-positive values"));
+                return Err(format!(
+                    "state {s}, mixture {k}: non-finite or non-positive values"
+                ));
             }
         }
     }
+    let bad_name = |n: &str| {
+        n.is_empty()
+            || n.chars()
+                .any(|c| c.is_whitespace() || c.is_control() || c == '"')
+    };
+    if let Some(n) = model
+        .states
+        .iter()
+        .filter_map(|s| s.name.as_deref())
+        .find(|n| bad_name(n))
+    {
+        return Err(format!(
+            "state name {n:?} is empty or holds a space, control character or quote"
+        ));
+    }
     let mut names = std::collections::HashSet::new();
     for h in &model.hmms {
-        if h.name.is_empty() {
-            return Err("an HMM has an empty name".into());
+        if bad_name(&h.name) {
+            return Err(format!(
+                "HMM name {:?} is empty or holds a space, control character or quote",
+                h.name
+            ));
+        }
+        if let Some(n) = h.trans.name.as_deref().filter(|n| bad_name(n)) {
+            return Err(format!(
+                "transition name {n:?} is empty or holds a space, control character or quote"
+            ));
         }
         if !names.insert(h.name.as_str()) {
             return Err(format!("HMM `{}` is defined twice", h.name));
@@ -948,7 +1007,10 @@ pub(crate) fn check_model(model: &AcousticModel) -> Res<()> {
             }
         }
         if (0..t.n).any(|from| t.get(from, 0) != f32::NEG_INFINITY) {
-            return Err(format!("HMM `{}`: a transition enters the entry state", h.name));
+            return Err(format!(
+                "HMM `{}`: a transition enters the entry state",
+                h.name
+            ));
         }
     }
     Ok(())
@@ -960,7 +1022,7 @@ mod tests {
 
     #[test]
     fn log10_conversion() {
-        assert_eq!(log10_to_ln(LOG_ZERO), f32::NEG_INFINITY);
+        assert_eq!(log10_to_ln(-1.0e6), f32::NEG_INFINITY);
         assert!((log10_to_ln(-1.0) - (0.1f32).ln()).abs() < 1e-6);
         assert_eq!(log10_to_ln(0.0), 0.0);
     }

@@ -24,7 +24,7 @@ use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::binhmm::{MAX_HMM_STATES, MAX_VEC_SIZE, MAX_BASE, check_model, conditions_for};
+use super::binhmm::{MAX_BASE, MAX_HMM_STATES, MAX_VEC_SIZE, check_model, conditions_for};
 use super::model::{AcousticModel, Gaussian, Hmm, ParamKind, State, Transitions};
 use crate::{Error, Result};
 
@@ -43,19 +43,31 @@ pub fn load(path: &Path) -> Result<AcousticModel> {
 
 /// Parses the text of an HTK ASCII MMF; `path` only names the file in errors.
 pub fn read_mmf(text: &str, path: &Path) -> Result<AcousticModel> {
-    Parser::new(text)
-        .parse()
-        .map_err(|message| Error::Model {
-            path: path.to_path_buf(),
-            message,
-        })
+    Parser::new(text).parse().map_err(|message| Error::Model {
+        path: path.to_path_buf(),
+        message,
+    })
 }
 
 type Res<T> = std::result::Result<T, String>;
 
+/// The largest probability accepted (rounding slack; [`check_model`] allows log values up to
+/// 1e-3, which this covers, so that what [`write_mmf`] writes reads back).
+const PROB_MAX: f64 = 1.002;
+
 const BASE_NAMES: [&str; 12] = [
-    "WAVEFORM", "LPC", "LPREFC", "LPCEPSTRA", "LPDELCEP", "IREFC", "MFCC", "FBANK", "MELSPEC",
-    "USER", "DISCRETE", "PLP",
+    "WAVEFORM",
+    "LPC",
+    "LPREFC",
+    "LPCEPSTRA",
+    "LPDELCEP",
+    "IREFC",
+    "MFCC",
+    "FBANK",
+    "MELSPEC",
+    "USER",
+    "DISCRETE",
+    "PLP",
 ];
 
 /// HTK's name of a parameter kind (`MFCC_E_N_D_Z`).
@@ -83,7 +95,9 @@ pub fn kind_name(kind: ParamKind) -> String {
 pub(crate) fn kind_from_name(name: &str) -> Option<Res<ParamKind>> {
     let mut parts = name.split('_');
     let base = parts.next()?;
-    let base = BASE_NAMES.iter().position(|b| b.eq_ignore_ascii_case(base))? as u16;
+    let base = BASE_NAMES
+        .iter()
+        .position(|b| b.eq_ignore_ascii_case(base))? as u16;
     debug_assert!(base <= MAX_BASE);
     let mut k = ParamKind {
         base,
@@ -105,7 +119,9 @@ pub(crate) fn kind_from_name(name: &str) -> Option<Res<ParamKind>> {
             _ => return None,
         };
         if *flag {
-            return Some(Err(format!("parameter kind {name}: qualifier _{q} given twice")));
+            return Some(Err(format!(
+                "parameter kind {name}: qualifier _{q} given twice"
+            )));
         }
         *flag = true;
     }
@@ -256,7 +272,10 @@ impl<'a> Parser<'a> {
     fn err<T>(&self, msg: impl std::fmt::Display) -> Res<T> {
         match &self.cur {
             Some(t) => Err(format!("line {}: {msg} (found {})", self.line, t.show())),
-            None => Err(format!("line {}: {msg} (found the end of the file)", self.line)),
+            None => Err(format!(
+                "line {}: {msg} (found the end of the file)",
+                self.line
+            )),
         }
     }
 
@@ -290,7 +309,9 @@ impl<'a> Parser<'a> {
         let line = self.line;
         let n: usize = self.number(what)?;
         if n == 0 || n > max {
-            return Err(format!("line {line}: {what} {n} is out of range (1 to {max})"));
+            return Err(format!(
+                "line {line}: {what} {n} is out of range (1 to {max})"
+            ));
         }
         Ok(n)
     }
@@ -319,8 +340,12 @@ impl<'a> Parser<'a> {
     }
 
     fn dim(&self) -> Res<usize> {
-        self.vec_size
-            .ok_or_else(|| format!("line {}: the vector size is not known yet (no ~o <VECSIZE>)", self.line))
+        self.vec_size.ok_or_else(|| {
+            format!(
+                "line {}: the vector size is not known yet (no ~o <VECSIZE>)",
+                self.line
+            )
+        })
     }
 
     /// A vector `<TAG> n v1 … vn` of the model's vector size.
@@ -340,7 +365,10 @@ impl<'a> Parser<'a> {
     fn variance(&mut self) -> Res<Vec<f64>> {
         let line = self.line;
         let v = self.vector("VARIANCE")?;
-        if let Some(k) = v.iter().position(|x| !(*x > 0.0) || !(1.0 / x).is_finite()) {
+        if let Some(k) = v
+            .iter()
+            .position(|x| x.is_nan() || *x <= 0.0 || !(1.0 / x).is_finite())
+        {
             return Err(format!(
                 "line {line}: variance element {k} ({}) is not positive",
                 v[k]
@@ -423,8 +451,7 @@ impl<'a> Parser<'a> {
     /// they must agree with the top level's.
     fn global_options(&mut self, top: bool) -> Res<()> {
         let mut streams: Option<(usize, usize)> = None;
-        loop {
-            let Some(Tok::Tag(t)) = self.cur.clone() else { break };
+        while let Some(Tok::Tag(t)) = self.cur.clone() {
             let line = self.line;
             match t.as_str() {
                 "STREAMINFO" => {
@@ -469,7 +496,9 @@ impl<'a> Parser<'a> {
                     ));
                 }
                 "MSDINFO" => {
-                    return Err(format!("line {line}: multi-space distributions are not supported"));
+                    return Err(format!(
+                        "line {line}: multi-space distributions are not supported"
+                    ));
                 }
                 other => match kind_from_name(other) {
                     Some(k) => {
@@ -606,8 +635,10 @@ impl<'a> Parser<'a> {
                     return Err(format!("line {line}: mixture {k} is given twice"));
                 }
                 let w = self.float("a mixture weight")?;
-                if !(0.0..=1.0 + 1e-6).contains(&w) {
-                    return Err(format!("line {line}: mixture weight {w} is not a probability"));
+                if !(0.0..=PROB_MAX).contains(&w) {
+                    return Err(format!(
+                        "line {line}: mixture weight {w} is not a probability"
+                    ));
                 }
                 let g = self.gaussian()?;
                 log_weights.push(if w == 0.0 {
@@ -646,8 +677,10 @@ impl<'a> Parser<'a> {
         for _ in 0..n * n {
             let l = self.line;
             let p = self.float("a transition probability")?;
-            if !(0.0..=1.0 + 1e-6).contains(&p) {
-                return Err(format!("line {l}: transition probability {p} is not in [0, 1]"));
+            if !(0.0..=PROB_MAX).contains(&p) {
+                return Err(format!(
+                    "line {l}: transition probability {p} is not in [0, 1]"
+                ));
             }
             log_a.push(if p == 0.0 {
                 f32::NEG_INFINITY
@@ -804,11 +837,11 @@ pub fn write_mmf(model: &AcousticModel) -> String {
 
     let mut written_t = std::collections::HashSet::new();
     for h in &model.hmms {
-        if let Some(n) = &h.trans.name {
-            if written_t.insert(n.as_str()) {
-                let _ = writeln!(out, "~t {}", quote(n));
-                write_transp(&mut out, &h.trans);
-            }
+        if let Some(n) = &h.trans.name
+            && written_t.insert(n.as_str())
+        {
+            let _ = writeln!(out, "~t {}", quote(n));
+            write_transp(&mut out, &h.trans);
         }
     }
     for (i, st) in model.states.iter().enumerate() {
@@ -941,7 +974,10 @@ mod tests {
             let back = kind_name(k);
             assert_eq!(kind_from_name(&back).unwrap().unwrap(), k, "{n}");
         }
-        assert_eq!(kind_name(kind_from_name("mfcc_e_n_d_z").unwrap().unwrap()), "MFCC_E_N_D_Z");
+        assert_eq!(
+            kind_name(kind_from_name("mfcc_e_n_d_z").unwrap().unwrap()),
+            "MFCC_E_N_D_Z"
+        );
         assert!(kind_from_name("MFCC_C").unwrap().is_err());
         assert!(kind_from_name("MFCC_Q").is_none());
         assert!(kind_from_name("BEGINHMM").is_none());
