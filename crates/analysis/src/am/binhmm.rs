@@ -13,6 +13,11 @@
 //! count followed by its records, later records referring to earlier ones by index:
 //! transitions, variances, Gaussians, (tied-mixture codebooks), (mixture pdfs), states, HMMs.
 //!
+//! The analysis conditions come from the embedded `Value` (versions 1 to 3) when there is one;
+//! otherwise (version 1 files, such as the bundled model, and V2 files without `_P`) they are
+//! [`AnalysisConditions::default`] (Julius's defaults). The parameter kind and the vector size
+//! always come from the options, and for MFCC the number of cepstra is derived from them.
+//!
 //! Conventions of the stored values, checked against Julius's readers and against the bundled
 //! model:
 //!
@@ -664,6 +669,15 @@ fn parse(bytes: &[u8]) -> Res<AcousticModel> {
             }
             log_a.push(log10_to_ln(v));
         }
+        if let Some(nm) = &name
+            && trans
+                .iter()
+                .any(|t: &Transitions| t.name.as_ref() == Some(nm))
+        {
+            return Err(format!(
+                "transition matrix {t}: the name `{nm}` is used twice"
+            ));
+        }
         trans.push(Transitions { name, n, log_a });
     }
 
@@ -950,6 +964,14 @@ pub(crate) fn check_model(model: &AcousticModel) -> Res<()> {
         return Err(format!(
             "state name {n:?} is empty or holds a space, control character or quote"
         ));
+    }
+    let mut state_names = std::collections::HashSet::new();
+    for (s, st) in model.states.iter().enumerate() {
+        if let Some(n) = &st.name
+            && !state_names.insert(n.as_str())
+        {
+            return Err(format!("state {s}: the name `{n}` is used twice"));
+        }
     }
     let mut names = std::collections::HashSet::new();
     for h in &model.hmms {

@@ -11,9 +11,10 @@
 //! mean / transform / regression macros — is refused with an error naming the line.
 //!
 //! An MMF says nothing about the analysis except the parameter kind and the vector size: the
-//! model's [`AnalysisConditions`] are [`AnalysisConditions::default`] (Julius's defaults: 16 kHz,
-//! 400-sample window, 160-sample shift, 24 channels, lifter 22, …) with the kind, the vector size
-//! and, for MFCC, the number of cepstra that those two imply.
+//! model's [`AnalysisConditions`](super::model::AnalysisConditions) are
+//! [`AnalysisConditions::default`](super::model::AnalysisConditions::default) (Julius's
+//! defaults: 16 kHz, 400-sample window, 160-sample shift, 24 channels, lifter 22, …) with the
+//! kind, the vector size and, for MFCC, the number of cepstra that those two imply.
 //!
 //! Mixture weights and transition probabilities are stored as probabilities (converted to natural
 //! logs, `0` → `-inf`); `<GCONST>` is HTK's `D ln 2π + Σ ln var` (computed when absent). States
@@ -783,7 +784,8 @@ impl<'a> Parser<'a> {
 /// The states read back get the same indices when the macro states (named or shared) come first
 /// in the model's state order and the others follow in the order the HMMs use them (as in a
 /// model read from an MMF, and in the bundled model). Otherwise every state is written as a `~s`
-/// macro, unnamed ones under a generated name `state<index>`, so that the order survives.
+/// macro, unnamed ones under a generated name `state<index>` (with `_` appended while that is
+/// taken), so that the order survives.
 pub fn write_mmf(model: &AcousticModel) -> String {
     let c = &model.conditions;
     let mut out = String::new();
@@ -828,11 +830,19 @@ pub fn write_mmf(model: &AcousticModel) -> String {
     } else {
         vec![false; model.states.len()]
     };
+    let taken: std::collections::HashSet<&str> = model
+        .states
+        .iter()
+        .filter_map(|s| s.name.as_deref())
+        .collect();
     let state_name = |i: usize| -> String {
-        model.states[i]
-            .name
-            .clone()
-            .unwrap_or_else(|| format!("state{i}"))
+        model.states[i].name.clone().unwrap_or_else(|| {
+            let mut n = format!("state{i}");
+            while taken.contains(n.as_str()) {
+                n.push('_');
+            }
+            n
+        })
     };
 
     let mut written_t = std::collections::HashSet::new();
