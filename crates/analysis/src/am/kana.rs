@@ -161,7 +161,9 @@ const H_ROW: &str = "はひふへほ";
 const P_ROW: &str = "ぱぴぷぺぽ";
 
 fn lookup(from: &str, to: &str, c: char) -> Option<char> {
-    from.chars().position(|x| x == c).and_then(|i| to.chars().nth(i))
+    from.chars()
+        .position(|x| x == c)
+        .and_then(|i| to.chars().nth(i))
 }
 
 /// ゛: か → が, う → ゔ.
@@ -257,7 +259,20 @@ fn normalise(original: &[char], source_name: &str) -> Result<Normalised> {
         };
         // Marks that modify the character before them.
         if matches!(c, '\u{3099}' | '\u{309A}' | '\u{0304}' | '\u{0302}') {
-            let prev = chars.last_mut().filter(|p| p.pos + 1 == pos || p.pos == pos);
+            // ワ゛ ヰ゛ ヱ゛ ヲ゛ (ヷ ヸ ヹ ヺ written with a separate mark).
+            if c == '\u{3099}'
+                && let Some(p) = chars.last_mut().filter(|p| p.pos + 1 == pos)
+                && let Some(v) = lookup("わゐゑを", "ぁぃぇぉ", p.c)
+            {
+                p.c = 'ゔ';
+                let at = p.pos;
+                chars.push(Nc { c: v, pos: at });
+                last_kana = Some('ゔ');
+                continue;
+            }
+            let prev = chars
+                .last_mut()
+                .filter(|p| p.pos + 1 == pos || p.pos == pos);
             let joined = prev.and_then(|p| {
                 let new = match c {
                     '\u{3099}' => voiced(p.c),
@@ -316,7 +331,7 @@ fn normalise(original: &[char], source_name: &str) -> Result<Normalised> {
             chars.push(Nc { c: h, pos });
         }
     }
-    if chars.iter().all(|n| n.c.is_whitespace()) {
+    if original.iter().all(|c| c.is_whitespace()) {
         return Err(Error::Transcript {
             source_name: source_name.to_string(),
             position: 0,
@@ -344,7 +359,9 @@ fn classify(c: char) -> Option<Class> {
     Some(match c {
         c if c.is_whitespace() => Class::Space,
         'ー' | '〜' | '~' => Class::Long,
-        '、' | '。' | ',' | '.' | '!' | '?' | '…' | '‥' | ':' | ';' | '—' | '―' => Class::Pause,
+        '、' | '。' | ',' | '.' | '!' | '?' | '…' | '‥' | ':' | ';' | '—' | '―' => {
+            Class::Pause
+        }
         '・' | '「' | '」' | '『' | '』' | '(' | ')' | '[' | ']' | '{' | '}' | '【' | '】'
         | '〈' | '〉' | '《' | '》' | '〔' | '〕' | '"' | '“' | '”' | '/' | '|' | '*' | '_' => {
             Class::Separator
@@ -373,11 +390,10 @@ fn unreadable_message(c: char) -> String {
         KANJI_MESSAGE.to_string()
     } else if c.is_numeric() {
         "write numbers in kana".to_string()
-    } else if c.is_alphabetic() && (c as u32) < 0x0250 {
+    } else if c.is_alphabetic() && ((c as u32) < 0x0250 || ('\u{1E00}'..='\u{1EFF}').contains(&c)) {
         "not romaji: write the word in kana, or in Hepburn / Kunrei romaji".to_string()
     } else if c.is_alphabetic() {
-        "not kana or romaji: this script is not supported; write the transcript in kana"
-            .to_string()
+        "not kana or romaji: this script is not supported; write the transcript in kana".to_string()
     } else {
         "not kana, romaji, a space or punctuation: write it in kana, or remove it".to_string()
     }
@@ -447,9 +463,19 @@ impl Parser<'_> {
             Boundary::Optional
         };
         self.pending_pause = false;
+        // A voicing or length mark after the last character belongs to the word.
+        let mut end = w.end;
+        while self.original.get(end).is_some_and(|&c| {
+            matches!(
+                c,
+                '\u{3099}' | '\u{309A}' | '\u{0304}' | '\u{0302}' | 'ﾞ' | 'ﾟ' | '゛' | '゜'
+            )
+        }) {
+            end += 1;
+        }
         let text = self
             .original
-            .get(w.start - 1..w.end)
+            .get(w.start - 1..end)
             .map(|s| s.iter().collect())
             .unwrap_or_default();
         self.words.push(Word {
@@ -502,7 +528,15 @@ impl Parser<'_> {
                     {
                         j += 1;
                     }
-                    self.latin_run(&chars[i..j])?;
+                    // The first letter of the next word, when only spaces come between.
+                    let after = chars[j..]
+                        .iter()
+                        .find(|n| !n.c.is_whitespace())
+                        .map(|n| n.c)
+                        .filter(|&c| {
+                            j < chars.len() && chars[j].c.is_whitespace() && c.is_ascii_lowercase()
+                        });
+                    self.latin_run(&chars[i..j], after)?;
                     i = j;
                     continue;
                 }
@@ -523,11 +557,17 @@ impl Parser<'_> {
             Some("o") => Some("o:"),
             Some("a:" | "i:" | "u:" | "e:" | "o:") => None,
             Some("N") => {
-                self.warn(pos, "a long-vowel mark after ん has no vowel to lengthen: ignored");
+                self.warn(
+                    pos,
+                    "a long-vowel mark after ん has no vowel to lengthen: ignored",
+                );
                 None
             }
             Some("q") => {
-                self.warn(pos, "a long-vowel mark after っ has no vowel to lengthen: ignored");
+                self.warn(
+                    pos,
+                    "a long-vowel mark after っ has no vowel to lengthen: ignored",
+                );
                 None
             }
             _ => {
@@ -549,7 +589,11 @@ impl Parser<'_> {
     }
 
     /// A run of Latin letters (with apostrophes and hyphens): `sp`, or romaji.
-    fn latin_run(&mut self, run: &[Nc]) -> Result<()> {
+    ///
+    /// `after` is the first letter of the next word when only spaces come between: a consonant
+    /// that ends a word before the same consonant is `q` (`mot te` = もって, as word-by-word
+    /// romanisations write it).
+    fn latin_run(&mut self, run: &[Nc], after: Option<char>) -> Result<()> {
         if run.len() == 2 && run[0].c == 's' && run[1].c == 'p' {
             self.finish_word();
             self.pending_pause = true;
@@ -609,6 +653,16 @@ impl Parser<'_> {
             }
             // Doubled consonant (kk, ss, tt, pp, …) or tch: っ.
             if raw_next == Some(c) && c != 'n' && c != 'm' && !is_vowel_letter(c) {
+                phones.push("q");
+                k += 1;
+                continue;
+            }
+            if k + 1 == letters.len()
+                && raw_next.is_none()
+                && c != 'n'
+                && !is_vowel_letter(c)
+                && (after == Some(c) || (c == 't' && after == Some('c')))
+            {
                 phones.push("q");
                 k += 1;
                 continue;
@@ -897,7 +951,7 @@ fn combination(base: char, small: char) -> Option<&'static [&'static str]> {
             };
             return Some(palatal_syllable(cons, small));
         }
-        (_, 'ぇ') if palatal(base).is_some() => return palatal(base).map(|p| palatal_e(p)),
+        (_, 'ぇ') if palatal(base).is_some() => return palatal(base).map(palatal_e),
         ('う', 'ぃ') => &["w", "i"],
         ('う', 'ぇ') => &["w", "e"],
         ('う', 'ぉ') => &["w", "o"],
