@@ -978,6 +978,29 @@ mod tests {
     }
 
     #[test]
+    fn unsupported_and_duplicate() {
+        for (from, to, needle) in [
+            (
+                "<NUMMIXES> 2",
+                "<NUMMIXES> 2 <TMIX>",
+                "<TMIX> is not supported",
+            ),
+            ("<STREAMINFO> 1 2", "<STREAMINFO> 2 1 1", "2 streams"),
+            ("~t \"T3\"", "~s \"shared\"", "defined twice"),
+            ("~h \"b\"", "~h \"a\"", "defined twice"),
+            ("<MEAN> 2\n 0 0", "~u \"m\"", "~u"),
+            ("<GCONST> 1.8378771e+00", "<GCONST> inf", "not finite"),
+            ("<MIXTURE> 2 0.75", "<MIXTURE> 1 0.75", "given twice"),
+            ("<STATE> 3", "<STATE> 4", "out of range"),
+        ] {
+            let bad = TINY.replacen(from, to, 1);
+            assert_ne!(bad, TINY, "{from}");
+            let e = read_mmf(&bad, Path::new("t")).unwrap_err().to_string();
+            assert!(e.contains(needle) && e.contains("line "), "{from}: {e}");
+        }
+    }
+
+    #[test]
     fn kind_names() {
         for n in ["MFCC_E_N_D_Z", "FBANK", "MFCC_0_D_A", "PLP_E_D_A_Z"] {
             let k = kind_from_name(n).unwrap().unwrap();
