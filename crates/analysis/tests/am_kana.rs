@@ -228,6 +228,9 @@ fn kana_table() {
         ("かあ", "k a a"),
         ("おお", "o o"),
         ("いい", "i i"),
+        ("ゟ ヿ", "y o r i k o t o"),
+        ("か\u{309A}", "g a"),
+        ("こゝろ みすゞ", "k o k o r o m i s u z u"),
     ];
     for (kana, want) in cases {
         let t = parse_ok(kana);
@@ -366,6 +369,8 @@ fn errors_name_the_position() {
     let (pos, c, msg) = err("mama xq");
     assert_eq!((pos, c.as_str()), (6, "x"));
     assert!(msg.contains("romaji"), "{msg}");
+    let (pos, c, _) = err("pall");
+    assert_eq!((pos, c.as_str()), (3, "l"));
     let (pos, c, msg) = err("pak");
     assert_eq!((pos, c.as_str()), (3, "k"));
     assert!(msg.contains("needs a vowel"), "{msg}");

@@ -7,30 +7,46 @@
 //!
 //! * kana are read **as written**: は and へ are `h a` / `h e` even as particles, を is `o`
 //!   (write the particles わ / え if you want `w a` / `e`);
-//! * a doubled vowel stays two phones (おおきい → `o o k i i`, いい → `i i`, かあ → `k a a`);
-//!   only `ー` makes a long vowel (`a` → `a:`), and a run `ーーー` is one long vowel;
+//! * a doubled vowel stays two phones (おおきい → `o o k i i`, いい → `i i`, かあ → `k a a`:
+//!   what the kit's real-voice labels show); only `ー` (also `〜`, `~`, half-width `ｰ`) makes a
+//!   long vowel (`a` → `a:`), and a run `ーーー` is one long vowel;
 //! * `ー` with no vowel before it in the same word (at the start of a word, after ん or っ)
 //!   is ignored, with a warning in [`Transcript::warnings`];
-//! * っ is `q`, ん is `N`, ゐ / ゑ are `i` / `e`, ぢ / づ are `j i` / `z u`, ヴ is `b u`;
+//! * っ is `q` (also word-final: あっ → `a q`), ん is `N`, ゐ / ゑ are `i` / `e`, ぢ / づ are
+//!   `j i` / `z u`, ヴ is `b u` (the set has no `v`);
 //! * foreign-sound kana take the nearest phone of the set: ティ `t i`, ディ `d i`, トゥ `t u`,
-//!   ドゥ `d u`, ファ `f a`, ウィ `w i`, ウェ `w e`, ウォ `w o`, シェ `sh e`, チェ `ch e`,
-//!   ジェ `j e`, ツァ `ts a`, ヴァ `b a`, イェ `y e`, デュ `dy u`, フュ `hy u`, テュ `ch u`
-//!   (there is no `ty`), クァ `k w a`, スィ `s i`, ズィ `z i`, キェ `ky e`; a small kana with no
-//!   such combination is read on its own (かぁ → `k a a`, small ゃ → `y a`);
-//! * ヵ is `k a`, ヶ is `k e` (its kana value: as a counter it is read か or が, write that).
+//!   ドゥ `d u`, ファ フィ フェ フォ `f a …`, ウィ `w i`, ウェ `w e`, ウォ `w o`, シェ `sh e`,
+//!   チェ `ch e`, ジェ `j e`, ツァ `ts a`, ヴァ `b a`, イェ `y e`, デュ `dy u`, フュ `hy u`,
+//!   テュ `ch u` (there is no `ty`; one phone, not `t y`, keeps the minimum duration short),
+//!   クァ / クヮ `k w a`, グァ `g w a`, スィ `s i`, ズィ `z i`, キェ ニェ … `ky e`, `ny e` …; a
+//!   small kana with no such combination is read on its own (かぁ → `k a a`, a lone ゃ →
+//!   `y a`);
+//! * ヵ is `k a`, ヶ is `k e` (its kana value: as a counter it is read か or が, write that);
+//!   ゝ / ゞ repeat the kana before them (unvoiced / voiced); ヿ is こと, ゟ is より;
+//!   か゚ (the nasal g of dictionaries) is `g`.
 //!
 //! Romaji: Hepburn and Kunrei (`shi`/`si`, `chi`/`ti`, `tsu`/`tu`, `fu`/`hu`, `ji`/`zi`,
 //! `sha`/`sya`, `cha`/`tya`, `ja`/`zya`/`jya`), case-insensitive; a doubled consonant (`kk`,
-//! `ss`, `tt`, `pp`, `tch`) is `q`; `n` before a consonant, at the end, or as `n'` / `nn` is `N`;
-//! `m` before `b`, `m`, `p` is `N`; `ā ī ū ē ō` (and `â …`) are long vowels, `aa` and `ou` stay
-//! two vowels (as in kana); `wo` is `o` (を); `di`, `du`, `dyu` are the loan-word ディ, ドゥ, デュ;
-//! `v` is `b`; hyphens and apostrophes are ignored. Kana and romaji may be mixed.
+//! `ss`, `tt`, `pp`, `tch`) is `q`, also split over two words as word-by-word romanisations
+//! write it (`mot te` = もって); `n` before a consonant, at the end, or as `n'` / `nn` (before a
+//! consonant or at the end) is `N`, so `konnichiwa` is `k o N n i …`; `m` before `b`, `m`, `p`
+//! is `N`; `ā ī ū ē ō` (and `â …`, or a combining macron) are long vowels, `aa` and `ou` stay
+//! two vowels (as in kana); `wo` is `o` (を); `di`, `du`, `dyu` are the loan-word ディ, ドゥ, デュ
+//! (not Nihon-shiki ぢ, づ); `v` is `b`; `kwa`, `gwa` are `k w a`, `g w a`; hyphens and
+//! apostrophes are ignored. `l`, `q`, `x`, a lone `c` and a consonant without a vowel are
+//! errors. Kana and romaji may be mixed, even within a word.
 //!
 //! Words: spaces (ASCII or ideographic) separate words, between which the aligner may insert an
-//! optional `sp`; a ` sp ` token or punctuation (`、。，．,.!?！？…：；` …) marks a pause, brackets
-//! and `・` only separate words. A pause at the very start or end is dropped (silB / silE
-//! cover it). Half-width katakana, full-width Latin letters and decomposed voicing marks are
-//! normalised first; error positions always count characters of the original text.
+//! optional `sp`; an `sp` token (the kit's transcripts) or punctuation
+//! (`、。，．,.!?！？…‥：；` and dashes) marks a pause; brackets, quotes, `・` and `/` only
+//! separate words. A pause at the very start or end is dropped (silB / silE cover it), and
+//! several marks in a row make one pause. Half-width katakana, full-width Latin letters and
+//! separate or combining voicing marks are normalised first; error positions always count
+//! characters of the original text (1-based).
+//!
+//! Anything else is an [`Error::Transcript`] at its position: kanji ("kanji need a reading"),
+//! digits ("write numbers in kana"), Latin letters that cannot be romaji, other scripts, emoji
+//! and symbols. An empty transcript is an error at position 0.
 
 use crate::error::{Error, Result};
 
@@ -652,15 +668,15 @@ impl Parser<'_> {
                 _ => {}
             }
             // Doubled consonant (kk, ss, tt, pp, …) or tch: っ.
-            if raw_next == Some(c) && c != 'n' && c != 'm' && !is_vowel_letter(c) {
+            let doubles = "kgszjtdhfbprwvc".contains(c);
+            if raw_next == Some(c) && doubles {
                 phones.push("q");
                 k += 1;
                 continue;
             }
             if k + 1 == letters.len()
                 && raw_next.is_none()
-                && c != 'n'
-                && !is_vowel_letter(c)
+                && doubles
                 && (after == Some(c) || (c == 't' && after == Some('c')))
             {
                 phones.push("q");
