@@ -142,7 +142,7 @@ impl Frontend {
         if cond.cepstra == 0 {
             return Err(Error::Parameter("MFCC front end: 0 cepstra".into()));
         }
-        if k.delta && cond.delta_window == 0 || k.accel && cond.accel_window == 0 {
+        if (k.delta && cond.delta_window == 0) || (k.accel && cond.accel_window == 0) {
             return Err(Error::Parameter(
                 "MFCC front end: delta or acceleration window of 0 frames".into(),
             ));
@@ -338,7 +338,7 @@ pub fn level_gain(samples: &[f32]) -> f32 {
     };
     levels.sort_by(f64::total_cmp);
     let p95 = levels[((levels.len() - 1) as f64 * 0.95).round() as usize];
-    if !(p95 > 1e-9) {
+    if p95.is_nan() || p95 <= 1e-9 {
         return 1.0;
     }
     let target = 10f64.powf(f64::from(STANDARD_LEVEL_DBFS) / 20.0);

@@ -8,6 +8,15 @@
 //! latest utterances covering at least 500 frames (Julius's `CMN_realtime_update`), unless
 //! updating is switched off. With no prior at all (Julius's first utterance without `-cmnload`)
 //! the running mean of the frames so far is used.
+//!
+//! Julius starts its first utterance with no prior; here the kit's conditions start from a
+//! built-in prior (the development corpus's cepstral mean), so the first frames are not pulled
+//! to zero. On the corpus (fresh stream per file) the cepstra differ from batch by a mean |Δ| of
+//! 1.8 in the first second, 1.0 in the second, 0.5 in the fourth, 0.25 after six; the frame
+//! classification with the model is the same as batch's to 0.2 points.
+//!
+//! Frames: like batch, frame `i` needs samples up to `i·shift + window` (Julius's on-the-fly
+//! path waits for one more sample than that, so it can end one frame short of its batch mode).
 
 use super::core::{Analyzer, Layout, Scratch, regression};
 use super::{Features, Frontend, assemble};
@@ -22,9 +31,11 @@ const CMN_HISTORY_FRAMES: usize = 500;
 /// Cepstral mean of c1..c12 (before CMN) over the 64 sentences of the development corpus
 /// (Open JTalk "Mei", four simulated speakers, 261 s), brought to −20 dBFS by
 /// [`super::level_gain`] first; used as the MAP-CMN prior for the kit's conditions (Julius's
-/// defaults) until an utterance has been seen. Spread over the 64 files (standard deviation):
-/// see the crate's `am_mfcc` tests.
-pub(super) const KIT_CMN_PRIOR: [f32; 12] = [0.0; 12];
+/// defaults) until an utterance has been seen. Over the 64 files each value varies with a
+/// standard deviation of 1.1 to 4.3.
+pub(super) const KIT_CMN_PRIOR: [f32; 12] = [
+    -10.232, -3.056, -5.638, -7.863, -6.070, -4.668, -6.038, -2.973, -4.893, -1.499, -1.900, -0.065,
+];
 
 /// Streaming twin of [`Frontend::batch`]: push samples as they come, get feature frames with a
 /// delay of `delta_window` (+ `accel_window`) frames plus one window; [`FrontendStream::finish`]

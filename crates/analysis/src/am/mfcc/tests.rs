@@ -514,3 +514,25 @@ fn quiet_input_differs_only_where_the_floor_bites() {
         "voiced frames at −40 dB: cepstra move by {worst_loud}"
     );
 }
+
+#[test]
+fn kit_stream_starts_from_the_corpus_prior() {
+    let fe = Frontend::new(&kit()).unwrap();
+    let s = fe.stream();
+    assert_eq!(s.cmn_prior(), Some(&stream::KIT_CMN_PRIOR[..]));
+    // First frame: static − (static + w·prior) / (1 + w).
+    let x = babble(0.5, 0.3);
+    let st = fe.statics(&x);
+    let mut s = fe.stream();
+    let mut g = s.push(&x);
+    g.append(&s.finish());
+    let w = DEFAULT_CMN_WEIGHT;
+    for d in 0..12 {
+        let m = (st.frame(0)[d] + w * stream::KIT_CMN_PRIOR[d]) / (1.0 + w);
+        assert!((g.frame(0)[d] - (st.frame(0)[d] - m)).abs() < 1e-4);
+    }
+    // Other conditions have no built-in prior.
+    let mut c = kit();
+    c.fbank = 20;
+    assert!(Frontend::new(&c).unwrap().stream().cmn_prior().is_none());
+}
