@@ -11,6 +11,8 @@
 //! | [`kana`] | hiragana / katakana / romaji → the model's phones |
 //! | [`decode`] | Viterbi token passing over a network of phone HMMs, with a beam |
 //! | [`aligner`] | forced alignment of a transcript, with a fit check per phone |
+//! | [`recognize`] | audio → level-normalised features → aligned or recognised phones |
+//! | [`vtln`] | vocal-tract-length normalisation: the voice's warp factor by maximum likelihood |
 //! | [`phoneloop`] | phones from audio alone: a loop of every phone under Japanese syllable rules |
 
 pub mod aligner;
@@ -21,3 +23,25 @@ pub mod mfcc;
 pub mod mmf;
 pub mod model;
 pub mod phoneloop;
+pub mod recognize;
+pub mod vtln;
+
+use crate::Result;
+use std::path::Path;
+
+/// Reads an acoustic model, Julius binary (`JBINHMM`) or HTK ASCII MMF, chosen by content.
+pub fn load(path: &Path) -> Result<model::AcousticModel> {
+    let bytes = std::fs::read(path).map_err(|source| crate::Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    if bytes.starts_with(b"JBINHMM") {
+        binhmm::read_binhmm(&bytes, path)
+    } else {
+        let text = std::str::from_utf8(&bytes).map_err(|_| crate::Error::Model {
+            path: path.to_path_buf(),
+            message: "neither a Julius binary HMM (JBINHMM) nor a text HTK MMF".into(),
+        })?;
+        mmf::read_mmf(text, path)
+    }
+}

@@ -13,7 +13,11 @@ use crate::phones::PhoneMap;
 use crate::timing::{DEFAULT_LEAD_MS, TimingOptions, track_from_alignment, unknown_phones};
 use crate::track::{Track, TrackSource};
 use crate::{Error, Result};
+use crate::align::Alignment;
+use crate::am::model::AcousticModel;
+use crate::am::{aligner::AlignOptions, binhmm, kana, phoneloop::LoopOptions, recognize};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// Options of [`analyze`].
 #[derive(Debug, Clone)]
@@ -45,6 +49,22 @@ pub struct AnalyzeOptions {
     pub phone_map: Option<PathBuf>,
     /// The remaining timing parameters (`fps` above takes precedence).
     pub timing: TimingOptions,
+    /// What the audio says, in kana or romaji: aligned with the built-in acoustic model (instead
+    /// of `alignment`).
+    pub transcript: Option<TranscriptText>,
+    /// Without an alignment or transcript, find the phones with the acoustic model's phone loop
+    /// (speaker-independent; default on). Off: vowels from the spectrum against `calibration`
+    /// (or the built-in voice) and closures from the level, as the streaming analyser does.
+    pub phone_loop: bool,
+    /// An acoustic model of your own (Julius `.binhmm` or HTK MMF; `None`: the bundled one).
+    pub model: Option<Arc<AcousticModel>>,
+}
+
+/// A transcript and where it came from (a file name, or `--text`), for messages.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TranscriptText {
+    pub text: String,
+    pub source: String,
 }
 
 impl Default for AnalyzeOptions {
@@ -61,6 +81,9 @@ impl Default for AnalyzeOptions {
             julius_bias_ms: None,
             phone_map: None,
             timing: TimingOptions::default(),
+            transcript: None,
+            phone_loop: true,
+            model: None,
         }
     }
 }
@@ -110,63 +133,24 @@ pub fn analyze(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Track> {
         },
     )?;
     let duration = acoustic.duration_s;
-    let mut track = match &opts.alignment {
+    let mut timing = opts.timing.clone();
+    timing.fps = opts.fps;
+    // Either field may carry the user's lead: the one changed from the default wins.
+    if opts.lead_ms != DEFAULT_LEAD_MS {
+        timing.lead_ms = opts.lead_ms;
+    }
+    if let Some(map) = &opts.phone_map {
+        timing.phones = PhoneMap::with_overrides(map)?;
+    }
+    let al = match (&opts.alignment, &opts.transcript) {
+        (Some(path), _) => Some(alignment_file(audio_path, path, duration, &timing, opts)?),
+        (None, Some(t)) => Some(model_phones(audio_path, Some(t), opts)?),
+        (None, None) if opts.phone_loop => Some(model_phones(audio_path, None, opts)?),
+        (None, None) => None,
+    };
+    let mut track = match al {
         None => acoustic,
-        Some(path) => {
-            let mut al = read_alignment(path, opts.tier.as_deref())?;
-            let mut timing = opts.timing.clone();
-            timing.fps = opts.fps;
-            // Either field may carry the user's lead: the one changed from the default wins.
-            if opts.lead_ms != DEFAULT_LEAD_MS {
-                timing.lead_ms = opts.lead_ms;
-            }
-            if let Some(map) = &opts.phone_map {
-                timing.phones = PhoneMap::with_overrides(map)?;
-            }
-            let is_julius = al.format == Format::JuliusPalign
-                || al.format == Format::Lab && julius::looks_like_kit(&al);
-            if is_julius {
-                let (runs, exact) = zero_runs(audio_path)?;
-                if runs.is_empty() {
-                    // Nothing was stripped: the labels are on the audio's timeline already.
-                } else if opts.julius_fix {
-                    let rep = julius::repair_with_runs(&mut al, &runs, JULIUS_RATE);
-                    log::info!(
-                        "{}: Julius zero-strip repair: {} runs, {} samples put back, times moved up to {:.1} ms",
-                        path.display(),
-                        rep.runs,
-                        rep.samples_removed,
-                        rep.max_shift_s * 1000.0
-                    );
-                    if !exact {
-                        al.warnings.push(format!(
-                            "{}: the audio is not the 16 kHz 16-bit WAV Julius read; zero runs were found on a 16-bit rendering of it, so the repair may be off by a few samples",
-                            audio_path.display()
-                        ));
-                    }
-                } else {
-                    al.warnings.push(format!(
-                        "{}: Julius output, and the audio holds {} runs of zero samples that Julius deletes by default: later labels are early (the Julius fix is off)",
-                        path.display(),
-                        runs.len()
-                    ));
-                }
-            }
-            if let Some(b) = opts.julius_bias_ms {
-                julius::correct_late_bias(&mut al, b);
-            }
-            check_duration(&mut al, duration, path)?;
-            for (phone, line) in unknown_phones(&al, &timing.phones) {
-                al.warnings.push(format!(
-                    "{}:{line}: unknown phone `{phone}`: shown as a neutral mouth",
-                    path.display()
-                ));
-            }
-            for w in &al.warnings {
-                log::warn!("{w}");
-            }
-            track_from_alignment(&al, Some(&acoustic), duration, &timing)?
-        }
+        Some(al) => track_from_alignment(&al, Some(&acoustic), duration, &timing)?,
     };
     if let Some(e) = opts.max_error {
         track.keys = Some(reduce(&track, e));
@@ -177,7 +161,94 @@ pub fn analyze(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Track> {
             .calibration_path
             .as_ref()
             .map(|p| p.display().to_string()),
-        alignment: opts.alignment.as_ref().map(|p| p.display().to_string()),
+        alignment: match (&opts.alignment, &opts.transcript) {
+            (Some(p), _) => Some(p.display().to_string()),
+            (None, Some(t)) => Some(format!("{} (aligned by kuchipaku)", t.source)),
+            (None, None) if opts.phone_loop => Some("phone loop (kuchipaku)".into()),
+            (None, None) => None,
+        },
     };
     Ok(track)
+}
+
+/// Reads an alignment file and applies the Julius repairs and checks (see [`analyze`]).
+fn alignment_file(
+    audio_path: &Path,
+    path: &Path,
+    duration: f64,
+    timing: &TimingOptions,
+    opts: &AnalyzeOptions,
+) -> Result<Alignment> {
+    let mut al = read_alignment(path, opts.tier.as_deref())?;
+    let is_julius = al.format == Format::JuliusPalign
+        || al.format == Format::Lab && julius::looks_like_kit(&al);
+    if is_julius {
+        let (runs, exact) = zero_runs(audio_path)?;
+        if runs.is_empty() {
+            // Nothing was stripped: the labels are on the audio's timeline already.
+        } else if opts.julius_fix {
+            let rep = julius::repair_with_runs(&mut al, &runs, JULIUS_RATE);
+            log::info!(
+                "{}: Julius zero-strip repair: {} runs, {} samples put back, times moved up to {:.1} ms",
+                path.display(),
+                rep.runs,
+                rep.samples_removed,
+                rep.max_shift_s * 1000.0
+            );
+            if !exact {
+                al.warnings.push(format!(
+                    "{}: the audio is not the 16 kHz 16-bit WAV Julius read; zero runs were found on a 16-bit rendering of it, so the repair may be off by a few samples",
+                    audio_path.display()
+                ));
+            }
+        } else {
+            al.warnings.push(format!(
+                "{}: Julius output, and the audio holds {} runs of zero samples that Julius deletes by default: later labels are early (the Julius fix is off)",
+                path.display(),
+                runs.len()
+            ));
+        }
+    }
+    if let Some(b) = opts.julius_bias_ms {
+        julius::correct_late_bias(&mut al, b);
+    }
+    check_duration(&mut al, duration, path)?;
+    for (phone, line) in unknown_phones(&al, &timing.phones) {
+        al.warnings.push(format!(
+            "{}:{line}: unknown phone `{phone}`: shown as a neutral mouth",
+            path.display()
+        ));
+    }
+    for w in &al.warnings {
+        log::warn!("{w}");
+    }
+    Ok(al)
+}
+
+/// Phones from the acoustic model: the transcript aligned, or the phone loop without one.
+fn model_phones(
+    audio_path: &Path,
+    transcript: Option<&TranscriptText>,
+    opts: &AnalyzeOptions,
+) -> Result<Alignment> {
+    let model: &AcousticModel = match &opts.model {
+        Some(m) => m,
+        None => binhmm::bundled()?,
+    };
+    let audio = crate::audio::read_audio(audio_path)?;
+    let source = audio_path.display().to_string();
+    let phones = match transcript {
+        Some(t) => {
+            let tr = kana::parse(&t.text, &t.source)?;
+            for w in &tr.warnings {
+                log::warn!("{w}");
+            }
+            recognize::align(model, &audio, &tr, &AlignOptions::default(), &source)?
+        }
+        None => recognize::recognize(model, &audio, &LoopOptions::default(), &source)?,
+    };
+    for w in &phones.warnings {
+        log::warn!("{w}");
+    }
+    Ok(phones.to_alignment())
 }

@@ -44,7 +44,7 @@ impl Default for AlignOptions {
             search: SearchOptions::default(),
             pause_penalty: -10.0,
             offset_ms: DEFAULT_OFFSET_MS,
-            misfit_per_frame: 12.0,
+            misfit_per_frame: 10.0,
         }
     }
 }
@@ -220,11 +220,13 @@ pub fn align_features(
     let best_free: Vec<f32> = (0..t_len)
         .map(|t| {
             let x = &frames[t * dim..(t + 1) * dim];
-            model
-                .states
-                .iter()
-                .map(|s| s.log_likelihood(x))
-                .fold(f32::NEG_INFINITY, f32::max)
+            // The best single component of any state: within ln(mixtures) of the best state's
+            // likelihood, and an order of magnitude cheaper.
+            let mut best = f32::NEG_INFINITY;
+            for s in &model.states {
+                best = best.max(s.best_component(x, best));
+            }
+            best
         })
         .collect();
     let offset_s = opts.offset_ms / 1000.0;

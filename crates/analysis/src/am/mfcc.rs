@@ -168,6 +168,13 @@ impl Frontend {
         })
     }
 
+    /// The same front end with vocal-tract-length normalisation by `warp` (the voice's formants
+    /// relative to the model's average; 1 = none, see [`crate::am::vtln`]).
+    pub fn with_warp(mut self, warp: f64) -> Result<Self> {
+        self.analyzer = Analyzer::warped(&self.cond, warp)?;
+        Ok(self)
+    }
+
     pub fn conditions(&self) -> &AnalysisConditions {
         &self.cond
     }

@@ -130,11 +130,7 @@ impl State {
             &mut spill
         };
         for (k, (g, lw)) in self.mixtures.iter().zip(&self.log_weights).enumerate() {
-            let mut d2 = 0f32;
-            for ((xi, m), iv) in x.iter().zip(&g.mean).zip(&g.inv_var) {
-                let d = xi - m;
-                d2 += d * d * iv;
-            }
+            let d2 = weighted_distance(x, &g.mean, &g.inv_var);
             let l = lw + g.gconst - 0.5 * d2;
             buf[k] = l;
             best = best.max(l);
@@ -143,6 +139,69 @@ impl State {
             return best;
         }
         best + buf.iter().map(|l| (l - best).exp()).sum::<f32>().ln()
+    }
+}
+
+/// Σ (x − m)² · iv, with eight partial sums so that the compiler can use vector registers
+/// (a single float accumulator cannot be reordered, so it would not vectorise).
+#[inline]
+pub fn weighted_distance(x: &[f32], mean: &[f32], inv_var: &[f32]) -> f32 {
+    let n = x.len().min(mean.len()).min(inv_var.len());
+    let (x, mean, inv_var) = (&x[..n], &mean[..n], &inv_var[..n]);
+    let mut acc = [0f32; 8];
+    let chunks = n / 8;
+    for c in 0..chunks {
+        let xs = &x[c * 8..c * 8 + 8];
+        let ms = &mean[c * 8..c * 8 + 8];
+        let vs = &inv_var[c * 8..c * 8 + 8];
+        for k in 0..8 {
+            let d = xs[k] - ms[k];
+            acc[k] += d * d * vs[k];
+        }
+    }
+    let mut tail = 0f32;
+    for k in chunks * 8..n {
+        let d = x[k] - mean[k];
+        tail += d * d * inv_var[k];
+    }
+    acc.iter().sum::<f32>() + tail
+}
+
+impl State {
+    /// The best single mixture component, `max_k (ln w_k + ln N_k(x))`, skipping components that
+    /// cannot beat `floor` (partial distance elimination): a cheap upper-bound-free search for
+    /// the best state of a frame. Within ln(mixtures) of [`State::log_likelihood`].
+    pub fn best_component(&self, x: &[f32], mut floor: f32) -> f32 {
+        let mut best = f32::NEG_INFINITY;
+        let n = x.len();
+        for (g, lw) in self.mixtures.iter().zip(&self.log_weights) {
+            let top = lw + g.gconst;
+            if top <= floor {
+                continue;
+            }
+            // 2 · (top − floor): the distance beyond which this component loses.
+            let limit = 2.0 * (top - floor);
+            let mut d2 = 0f32;
+            let mut k = 0;
+            let mut lost = false;
+            while k < n {
+                let e = (k + 8).min(n);
+                d2 += weighted_distance(&x[k..e], &g.mean[k..e], &g.inv_var[k..e]);
+                if d2 > limit {
+                    lost = true;
+                    break;
+                }
+                k = e;
+            }
+            if !lost {
+                let l = top - 0.5 * d2;
+                if l > best {
+                    best = l;
+                    floor = floor.max(l);
+                }
+            }
+        }
+        best
     }
 }
 

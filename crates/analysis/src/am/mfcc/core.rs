@@ -106,6 +106,18 @@ fn param(message: String) -> Error {
 
 impl Analyzer {
     pub(super) fn new(cond: &AnalysisConditions) -> Result<Self> {
+        Self::warped(cond, 1.0)
+    }
+
+    /// With vocal-tract-length normalisation: the spectrum's frequencies are scaled by
+    /// `1/warp` before the mel filterbank (a voice whose formants sit `warp` times higher than
+    /// the model's average looks average), piecewise linear so that the band's top stays put:
+    /// `f/warp` up to a knee at 80 % of the band (of its image for warp < 1), then a straight
+    /// line to the top. `warp = 1` is Julius's filterbank exactly.
+    pub(super) fn warped(cond: &AnalysisConditions, warp: f64) -> Result<Self> {
+        if !(warp.is_finite() && (0.5..=2.0).contains(&warp)) {
+            return Err(param(format!("MFCC: warp factor {warp} outside 0.5..=2")));
+        }
         if cond.sample_rate == 0 {
             return Err(param("MFCC: sample rate is 0".into()));
         }
@@ -130,6 +142,22 @@ impl Analyzer {
         let period = sample_period(cond.sample_rate);
         let fres = 1.0e7 / (period * fft_n as f64 * 700.0);
         let mel = |k: usize| 1127.0 * (1.0 + (k as f64 - 1.0) * fres).ln();
+        // The warped mel of bin k (frequencies in units of 700 Hz, as `fres`).
+        let top = nv2 as f64 * fres;
+        let knee = 0.8 * top * warp.min(1.0);
+        let melw = |k: usize| {
+            if warp == 1.0 {
+                return mel(k);
+            }
+            let f = (k as f64 - 1.0) * fres;
+            let g = if f <= knee {
+                f / warp
+            } else {
+                let at_knee = knee / warp;
+                at_knee + (f - knee) * (top - at_knee) / (top - knee)
+            };
+            1127.0 * (1.0 + g).ln()
+        };
         let max_chan = cond.fbank + 1;
         let mut klo = 2usize;
         let mut khi = nv2;
@@ -171,7 +199,7 @@ impl Analyzer {
             if k < klo || k > khi {
                 continue;
             }
-            let melk = mel(k);
+            let melk = melw(k);
             while chan <= max_chan && cf[chan] < melk {
                 chan += 1;
             }
@@ -184,9 +212,9 @@ impl Analyzer {
             let c = lo_chan[k];
             let c1 = (c + 1).min(max_chan);
             lo_wt[k] = if c > 0 {
-                (cf[c1] - mel(k)) / (cf[c1] - cf[c])
+                (cf[c1] - melw(k)) / (cf[c1] - cf[c])
             } else {
-                (cf[1] - mel(k)) / (cf[1] - mlo)
+                (cf[1] - melw(k)) / (cf[1] - mlo)
             };
         }
         let n = cond.window;

@@ -1,0 +1,86 @@
+//! Audio in, phones out: the model's front end on level-normalised audio, then forced alignment
+//! of a transcript ([`align`]) or the phone loop ([`recognize`]).
+//!
+//! **Level.** The front end's cepstra do not depend on the input level (cepstral mean
+//! normalisation removes it and the model drops absolute energy), except where the filterbank's
+//! floor bites in quiet frames. So the audio is first brought to a standard level
+//! ([`mfcc::level_gain`]): a line recorded at −40 dBFS gives the same phones as the same line
+//! at −1 dBFS.
+
+use super::aligner::{AlignOptions, AlignWord, PhoneAlignment, align_features};
+use super::kana::Transcript;
+use super::mfcc::{self, Features, Frontend};
+use super::model::AcousticModel;
+use super::phoneloop::{LoopOptions, decode_features};
+use crate::Result;
+use crate::audio::Audio;
+
+/// The model's features for `audio` after level normalisation and resampling to the model's
+/// rate.
+pub fn features(model: &AcousticModel, audio: &Audio) -> Result<Features> {
+    let gain = mfcc::level_gain(&audio.samples);
+    let mut a = if audio.sample_rate == model.conditions.sample_rate {
+        audio.clone()
+    } else {
+        audio.resampled(model.conditions.sample_rate)?
+    };
+    if gain != 1.0 {
+        // Clipping is not a concern: the front end works on the float values.
+        a.samples.iter_mut().for_each(|s| *s *= gain);
+    }
+    let warp = if std::env::var_os("KUCHIPAKU_NO_VTLN").is_some() {
+        1.0
+    } else {
+        super::vtln::estimate(model, &a.samples)?
+    };
+    log::info!("vocal-tract-length warp {warp:.2}");
+    if std::env::var_os("KUCHIPAKU_SHOW_WARP").is_some() {
+        eprintln!("warp {warp:.2}");
+    }
+    Ok(Frontend::new(&model.conditions)?
+        .with_warp(warp)?
+        .batch(&a.samples))
+}
+
+/// The transcript's words as the aligner takes them.
+pub fn words(transcript: &Transcript) -> Vec<AlignWord> {
+    transcript
+        .words
+        .iter()
+        .map(|w| AlignWord {
+            phones: w.phones.clone(),
+            pause_before: w.pause_before(),
+        })
+        .collect()
+}
+
+/// Forced alignment of `transcript` to `audio`; `source` names the audio in messages.
+pub fn align(
+    model: &AcousticModel,
+    audio: &Audio,
+    transcript: &Transcript,
+    opts: &AlignOptions,
+    source: &str,
+) -> Result<PhoneAlignment> {
+    let f = features(model, audio)?;
+    align_features(
+        model,
+        &f.data,
+        f.dim,
+        audio.duration_s(),
+        &words(transcript),
+        opts,
+        source,
+    )
+}
+
+/// The phone loop on `audio` (no transcript, no calibration).
+pub fn recognize(
+    model: &AcousticModel,
+    audio: &Audio,
+    opts: &LoopOptions,
+    source: &str,
+) -> Result<PhoneAlignment> {
+    let f = features(model, audio)?;
+    decode_features(model, &f.data, f.dim, audio.duration_s(), opts, source)
+}

@@ -1,0 +1,90 @@
+//! Vocal-tract-length normalisation: how much higher or lower than the model's average this
+//! voice's formants sit, found by maximum likelihood, so that a child, a high voice or a deep
+//! one is decoded as if it were average.
+//!
+//! The front end is run with its filterbank warped by each factor of a grid (see
+//! [`super::mfcc::Frontend::with_warp`]); the factor whose features the model explains best
+//! (the sum, over the voiced frames, of each frame's best state) wins, refined once on a finer
+//! grid around it. Frames where a silence model explains best are left out so that long pauses
+//! do not decide. The search needs no transcript and no calibration.
+
+use super::mfcc::{Features, Frontend};
+use super::model::AcousticModel;
+use crate::Result;
+
+/// The factors tried first (formants 20 % lower to 34 % higher than average), then ±0.035 around
+/// the best.
+pub const COARSE: [f64; 8] = [0.80, 0.87, 0.94, 1.0, 1.07, 1.15, 1.24, 1.34];
+
+/// At most this many frames (evenly spread) are scored per factor.
+const MAX_FRAMES: usize = 500;
+
+/// The voice's warp factor (1 = the model's average voice) for samples at the model's rate.
+pub fn estimate(model: &AcousticModel, samples: &[f32]) -> Result<f64> {
+    let fe = Frontend::new(&model.conditions)?;
+    let silence_state = |i: usize| {
+        model
+            .hmms
+            .iter()
+            .filter(|h| h.name.starts_with("sil") || h.name == "sp")
+            .any(|h| h.states.contains(&i))
+    };
+    // Which frames are speech: judged once, unwarped.
+    let base = fe.batch(samples);
+    if base.is_empty() {
+        return Ok(1.0);
+    }
+    let step = base.len().div_ceil(MAX_FRAMES).max(1);
+    let picked: Vec<usize> = (0..base.len())
+        .step_by(step)
+        .filter(|&t| {
+            let x = base.frame(t);
+            let (mut best, mut arg) = (f32::NEG_INFINITY, 0);
+            for (i, s) in model.states.iter().enumerate() {
+                let l = s.best_component(x, best);
+                if l > best {
+                    best = l;
+                    arg = i;
+                }
+            }
+            !silence_state(arg)
+        })
+        .collect();
+    if picked.len() < 20 {
+        return Ok(1.0);
+    }
+    let score = |f: &Features| -> f64 {
+        picked
+            .iter()
+            .filter(|&&t| t < f.len())
+            .map(|&t| {
+                let x = f.frame(t);
+                let mut best = f32::NEG_INFINITY;
+                for s in &model.states {
+                    best = best.max(s.best_component(x, best));
+                }
+                f64::from(best)
+            })
+            .sum()
+    };
+    let eval = |w: f64| -> Result<f64> {
+        let f = fe.clone().with_warp(w)?.batch(samples);
+        Ok(score(&f))
+    };
+    let mut best = (f64::NEG_INFINITY, 1.0);
+    for &w in &COARSE {
+        let s = eval(w)?;
+        if s > best.0 {
+            best = (s, w);
+        }
+    }
+    let centre = best.1;
+    for d in [-0.035, 0.035] {
+        let w = centre + d;
+        let s = eval(w)?;
+        if s > best.0 {
+            best = (s, w);
+        }
+    }
+    Ok(best.1)
+}
