@@ -94,7 +94,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             ..AnalyzeOptions::default()
         };
         if let Some(l) = args.lead_ms {
-            o.lead_ms = l;
+            o.timing.lead_ms = l;
         }
         if let Some(s) = args.shift_ms {
             o.timing.shift_ms = s;

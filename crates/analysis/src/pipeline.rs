@@ -10,7 +10,7 @@ use crate::calibration::Calibration;
 use crate::julius;
 use crate::keyframes::reduce;
 use crate::phones::PhoneMap;
-use crate::timing::{DEFAULT_LEAD_MS, TimingOptions, track_from_alignment, unknown_phones};
+use crate::timing::{TimingOptions, shift_track, track_from_alignment, unknown_phones};
 use crate::track::{Track, TrackSource};
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
@@ -28,9 +28,6 @@ pub struct AnalyzeOptions {
     pub alignment: Option<PathBuf>,
     /// TextGrid tier / MLF entry to read from the alignment.
     pub tier: Option<String>,
-    /// Visual lead in ms (default [`DEFAULT_LEAD_MS`]). `timing.lead_ms` works too: whichever
-    /// is changed from the default is used.
-    pub lead_ms: f64,
     /// Reduce to keys within this error (weights), e.g. 0.02.
     pub max_error: Option<f32>,
     /// Put back the time Julius's zero stripping (its default) deleted, when the alignment is
@@ -43,7 +40,9 @@ pub struct AnalyzeOptions {
     pub julius_bias_ms: Option<f64>,
     /// A per-character phone map laid over the built-in one.
     pub phone_map: Option<PathBuf>,
-    /// The remaining timing parameters (`fps` above takes precedence).
+    /// The timing parameters (`fps` above takes precedence). `timing.lead_ms` (visual lead,
+    /// default [`crate::timing::DEFAULT_LEAD_MS`]) and `timing.shift_ms` apply to tracks made
+    /// without an alignment too, as a plain shift ([`shift_track`]).
     pub timing: TimingOptions,
 }
 
@@ -55,7 +54,6 @@ impl Default for AnalyzeOptions {
             calibration_path: None,
             alignment: None,
             tier: None,
-            lead_ms: DEFAULT_LEAD_MS,
             max_error: None,
             julius_fix: true,
             julius_bias_ms: None,
@@ -109,64 +107,9 @@ pub fn analyze(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Track> {
             ..AcousticOptions::default()
         },
     )?;
-    let duration = acoustic.duration_s;
     let mut track = match &opts.alignment {
-        None => acoustic,
-        Some(path) => {
-            let mut al = read_alignment(path, opts.tier.as_deref())?;
-            let mut timing = opts.timing.clone();
-            timing.fps = opts.fps;
-            // Either field may carry the user's lead: the one changed from the default wins.
-            if opts.lead_ms != DEFAULT_LEAD_MS {
-                timing.lead_ms = opts.lead_ms;
-            }
-            if let Some(map) = &opts.phone_map {
-                timing.phones = PhoneMap::with_overrides(map)?;
-            }
-            let is_julius = al.format == Format::JuliusPalign
-                || al.format == Format::Lab && julius::looks_like_kit(&al);
-            if is_julius {
-                let (runs, exact) = zero_runs(audio_path)?;
-                if runs.is_empty() {
-                    // Nothing was stripped: the labels are on the audio's timeline already.
-                } else if opts.julius_fix {
-                    let rep = julius::repair_with_runs(&mut al, &runs, JULIUS_RATE);
-                    log::info!(
-                        "{}: Julius zero-strip repair: {} runs, {} samples put back, times moved up to {:.1} ms",
-                        path.display(),
-                        rep.runs,
-                        rep.samples_removed,
-                        rep.max_shift_s * 1000.0
-                    );
-                    if !exact {
-                        al.warnings.push(format!(
-                            "{}: the audio is not the 16 kHz 16-bit WAV Julius read; zero runs were found on a 16-bit rendering of it, so the repair may be off by a few samples",
-                            audio_path.display()
-                        ));
-                    }
-                } else {
-                    al.warnings.push(format!(
-                        "{}: Julius output, and the audio holds {} runs of zero samples that Julius deletes by default: later labels are early (the Julius fix is off)",
-                        path.display(),
-                        runs.len()
-                    ));
-                }
-            }
-            if let Some(b) = opts.julius_bias_ms {
-                julius::correct_late_bias(&mut al, b);
-            }
-            check_duration(&mut al, duration, path)?;
-            for (phone, line) in unknown_phones(&al, &timing.phones) {
-                al.warnings.push(format!(
-                    "{}:{line}: unknown phone `{phone}`: shown as a neutral mouth",
-                    path.display()
-                ));
-            }
-            for w in &al.warnings {
-                log::warn!("{w}");
-            }
-            track_from_alignment(&al, Some(&acoustic), duration, &timing)?
-        }
+        None => shift_track(&acoustic, opts.timing.shift_ms, opts.timing.lead_ms)?,
+        Some(path) => track_with_alignment(audio_path, path, &acoustic, opts)?,
     };
     if let Some(e) = opts.max_error {
         track.keys = Some(reduce(&track, e));
@@ -180,4 +123,67 @@ pub fn analyze(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Track> {
         alignment: opts.alignment.as_ref().map(|p| p.display().to_string()),
     };
     Ok(track)
+}
+
+/// The alignment half of [`analyze`]: reads `alignment` (reader by content), repairs Julius's
+/// zero stripping if asked, warns about what it tolerated and runs the timing model with
+/// `acoustic` (the acoustic track of `audio_path` at `opts.fps`) informing vowel openness. No
+/// key reduction, no `source`.
+pub fn track_with_alignment(
+    audio_path: &Path,
+    alignment: &Path,
+    acoustic: &Track,
+    opts: &AnalyzeOptions,
+) -> Result<Track> {
+    let path = alignment;
+    let duration = acoustic.duration_s;
+    let mut al = read_alignment(path, opts.tier.as_deref())?;
+    let mut timing = opts.timing.clone();
+    timing.fps = opts.fps;
+    if let Some(map) = &opts.phone_map {
+        timing.phones = PhoneMap::with_overrides(map)?;
+    }
+    let is_julius = al.format == Format::JuliusPalign
+        || al.format == Format::Lab && julius::looks_like_kit(&al);
+    if is_julius {
+        let (runs, exact) = zero_runs(audio_path)?;
+        if runs.is_empty() {
+            // Nothing was stripped: the labels are on the audio's timeline already.
+        } else if opts.julius_fix {
+            let rep = julius::repair_with_runs(&mut al, &runs, JULIUS_RATE);
+            log::info!(
+                "{}: Julius zero-strip repair: {} runs, {} samples put back, times moved up to {:.1} ms",
+                path.display(),
+                rep.runs,
+                rep.samples_removed,
+                rep.max_shift_s * 1000.0
+            );
+            if !exact {
+                al.warnings.push(format!(
+                    "{}: the audio is not the 16 kHz 16-bit WAV Julius read; zero runs were found on a 16-bit rendering of it, so the repair may be off by a few samples",
+                    audio_path.display()
+                ));
+            }
+        } else {
+            al.warnings.push(format!(
+                "{}: Julius output, and the audio holds {} runs of zero samples that Julius deletes by default: later labels are early (the Julius fix is off)",
+                path.display(),
+                runs.len()
+            ));
+        }
+    }
+    if let Some(b) = opts.julius_bias_ms {
+        julius::correct_late_bias(&mut al, b);
+    }
+    check_duration(&mut al, duration, path)?;
+    for (phone, line) in unknown_phones(&al, &timing.phones) {
+        al.warnings.push(format!(
+            "{}:{line}: unknown phone `{phone}`: shown as a neutral mouth",
+            path.display()
+        ));
+    }
+    for w in &al.warnings {
+        log::warn!("{w}");
+    }
+    track_from_alignment(&al, Some(acoustic), duration, &timing)
 }

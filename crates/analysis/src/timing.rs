@@ -1,43 +1,142 @@
 //! The timing model: phone segments → mouth-shape weights α_i(t) at the animation frame rate.
 //!
-//! Two layers, composed per frame:
+//! Every phone has a **centre** (the middle `1 − 2·centre_margin` of it, 60 % by default) where
+//! it shows its own shape, and two **edges** where the mouth moves to and from its neighbours.
+//! The per-class times (attack before a phone, release after it) are data, in
+//! `assets/timing.json` ([`ClassTimings`]); the other constants are [`TimingOptions`] fields read
+//! from the same file. Per frame, four layers:
 //!
-//! 1. **Dominance blend** (after Cohen & Massaro 1993) over every segment: each segment has a
-//!    target (its phone's shape, see [`crate::phones`]) and a dominance that is flat across the
-//!    segment and decays outside it, `D(t) = α·exp(−3·Δt/T)`, with `T` the *attack* time before
-//!    the segment (anticipation: influence is down to 5 % at `attack_ms` ahead) and the *release*
-//!    time after it (carry-over). Vowels have long, strong influence; consonants short and weak,
-//!    so they take their shape from the vowels around them (coarticulation). The blend is
-//!    `Σ D·target / Σ D`.
-//! 2. **Closures** (m/b/p, `N` or `q` before them, Rhubarb `A`): a closure weight that is 1
-//!    across the segment and ramps (smoothstep) in over `consonant_attack_ms` before it and out
-//!    over `consonant_release_ms` after it. It scales the vowels down (`vowels·(1 − c)`) and sets
-//!    `m_b_p`. A closure that no frame centre falls in (a short /p/ at 24–30 fps) still gets the
-//!    frame nearest its centre fully closed, so no closure is ever lost.
+//! 1. **Shape: dominance blend** (after Cohen & Massaro 1993) over every segment that is not a
+//!    lip closure: a target (the phone's shape, see [`crate::phones`]) and a dominance that is
+//!    flat across the segment and decays outside it, `D(t) = α·exp(−3·Δt/T)`, with `T` the
+//!    class's attack time before the segment (anticipation: down to 5 % at `attack_ms` ahead)
+//!    and its release time after it (carry-over). Vowels have long, strong influence,
+//!    consonants short and weak, so they take their shape from the vowels around them
+//!    (coarticulation). The blend is `Σ D·target / Σ D`.
+//! 2. **Vowel floor.** Coarticulation never pulls a vowel's centre more than `vowel_floor`
+//!    (30 %) below its target: where the blend's weight of the vowel's own shape is lower, the
+//!    blend is mixed toward the target just enough (so with a one-shape target no other shape
+//!    can win there). The floor fades in from the vowel's visual start to its centre and out
+//!    again, so the curve stays continuous.
+//! 3. **Closures** (m/b/p, `N` or `q` before them, Rhubarb `A`): a closure weight `c` that is 1
+//!    across a run of consecutive closures (m-b, N-m, q-p stay shut between them), ramps in
+//!    (smoothstep) over the closure class's `attack_ms` and out over its `release_ms`, each ramp
+//!    centred on the run's visual boundary; the half inside the run stops where the closure's
+//!    centre begins (so the centre is shut), the half outside takes at most
+//!    `max_ramp_fraction` of the neighbouring phone. It scales the vowels down
+//!    (`vowels·(1 − c)`) and sets `m_b_p`. A run that no frame centre
+//!    falls in (a short /p/ at 24–30 fps) still gets the frame nearest its centre fully
+//!    closed, so no closure is ever lost; those frames are the only ones the floor of layer 4
+//!    does not touch.
+//! 4. **Openness.** With an acoustic track, loudness scales vowel openness between
+//!    `openness_floor` and 1 (quiet vowels open less) but never changes which vowel it is. In a
+//!    vowel's centre the openness (after closures and loudness) never drops below
+//!    `vowel_open_min` (0.5), so a voiced vowel's own weight there is at least
+//!    `(1 − vowel_floor)·vowel_open_min` = 0.35 of its target: above the 0.25 at which a mouth
+//!    counts as closed, however short the vowel (one frame at 24 fps still opens) and however
+//!    near a closure. In segments labelled silence where the audio is plainly speech (an
+//!    aligner that ate a weak onset), the acoustic vowel weights show through.
+//!
+//! Curves are continuous in time: every change is a smoothstep or an exponential, except a
+//! closure's onset, which may snap when the phone before it is short, and the forced frame of a
+//! closure shorter than a frame.
 //!
 //! **Visual lead.** In natural speech the face moves before the sound (tens of ms; animators key
 //! the mouth 1–2 frames early). `lead_ms` (default [`DEFAULT_LEAD_MS`] = 40 ms, about one frame
 //! at 24–30 fps, inside ITU-R BT.1359's 45 ms detectability for sound-late) moves every
 //! *transition* earlier: the visual boundary between two phones is `boundary − lead`, but never
-//! more than `max_lead_fraction` (15 %) of the phone it cuts into. So the central 60 % of every
-//! phone (in fact 70 %) keeps its own shape and short phones are not swallowed, which a plain time
-//! shift would do. A plain global shift is available as `shift_ms` (default 0).
-//!
-//! **Acoustics.** With an acoustic track, loudness scales vowel openness between
-//! `openness_floor` and 1 (quiet vowels open less) but never changes which vowel it is, and in
-//! segments labelled silence where the audio is plainly speech (an aligner that ate a weak onset),
-//! the acoustic vowel weights show through.
+//! more than `max_lead_fraction` (15 %) of the phone it cuts into. The centres stay where the
+//! audio has them (the floors of layers 2 and 4 are placed in audio time), so scored against
+//! the audio's phone labels the lead costs only frames at phone edges. `lead_ms = 0` is the
+//! audio-time truth. A plain global shift is `shift_ms` (default 0); [`shift_track`] applies
+//! shift and lead to a track made without an alignment, where there are no boundaries to bound
+//! the lead by and it is a plain shift too.
 
 use crate::align::{Alignment, Segment};
 use crate::phones::{PhoneClass, PhoneInfo, PhoneMap};
 use crate::track::{CLOSED, Track, VOWELS};
 use crate::{Error, Result};
+use serde::Deserialize;
 use std::collections::BTreeSet;
+use std::sync::OnceLock;
 
 /// Default visual lead, ms (see the module docs).
 pub const DEFAULT_LEAD_MS: f64 = 40.0;
 
-/// Options of the timing model. The defaults are the documented values below.
+const BUILTIN: &str = include_str!("../../../assets/timing.json");
+
+/// Attack and release of one phone class, ms (see `assets/timing.json` for their meaning).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClassTiming {
+    pub attack_ms: f64,
+    pub release_ms: f64,
+}
+
+/// Attack and release per phone class.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClassTimings {
+    pub vowel: ClassTiming,
+    pub closure: ClassTiming,
+    pub consonant: ClassTiming,
+    pub nasal: ClassTiming,
+    pub geminate: ClassTiming,
+    pub silence: ClassTiming,
+}
+
+impl ClassTimings {
+    /// The times of `class`.
+    pub fn get(&self, class: PhoneClass) -> ClassTiming {
+        match class {
+            PhoneClass::Vowel => self.vowel,
+            PhoneClass::Closure => self.closure,
+            PhoneClass::Consonant => self.consonant,
+            PhoneClass::Nasal => self.nasal,
+            PhoneClass::Geminate => self.geminate,
+            PhoneClass::Silence => self.silence,
+        }
+    }
+
+    fn all(&self) -> [(&'static str, ClassTiming); 6] {
+        [
+            ("vowel", self.vowel),
+            ("closure", self.closure),
+            ("consonant", self.consonant),
+            ("nasal", self.nasal),
+            ("geminate", self.geminate),
+            ("silence", self.silence),
+        ]
+    }
+}
+
+/// `assets/timing.json`.
+#[derive(Debug, Clone, Deserialize)]
+struct TimingFile {
+    #[allow(dead_code)]
+    version: u32,
+    #[allow(dead_code)]
+    about: String,
+    classes: ClassTimings,
+    centre_margin: f64,
+    max_ramp_fraction: f64,
+    vowel_floor: f32,
+    vowel_open_min: f32,
+    max_lead_fraction: f64,
+    short_pause_ms: f64,
+    openness_floor: f32,
+    loudness_range_db: f32,
+}
+
+fn builtin_file() -> &'static TimingFile {
+    static FILE: OnceLock<TimingFile> = OnceLock::new();
+    FILE.get_or_init(|| {
+        // Compiled in and parsed by a unit test: a failure here is a broken build.
+        serde_json::from_str(BUILTIN).expect("assets/timing.json parses (tested)")
+    })
+}
+
+/// Options of the timing model. The defaults come from `assets/timing.json`.
 #[derive(Debug, Clone)]
 pub struct TimingOptions {
     /// Animation frames per second (default 30).
@@ -46,15 +145,19 @@ pub struct TimingOptions {
     pub lead_ms: f64,
     /// Pure global shift in ms, positive = picture earlier (default 0).
     pub shift_ms: f64,
-    /// How far ahead a vowel's influence reaches, ms (to 5 %; default 120).
-    pub vowel_attack_ms: f64,
-    /// How long a vowel's influence lasts after it, ms (default 150).
-    pub vowel_release_ms: f64,
-    /// Consonant (and closure ramp-in) influence ahead, ms (default 60).
-    pub consonant_attack_ms: f64,
-    /// Consonant (and closure ramp-out) influence after, ms (default 40).
-    pub consonant_release_ms: f64,
-    /// Largest part of a phone a transition may move into, as a fraction (default 0.15).
+    /// Attack and release per phone class.
+    pub classes: ClassTimings,
+    /// Part of a phone, at each end, where the mouth may move toward its neighbours (0.2: the
+    /// centre 60 % holds the phone's shape).
+    pub centre_margin: f64,
+    /// Largest part of the neighbouring phone a closure's ramp may take (0.5).
+    pub max_ramp_fraction: f64,
+    /// The most coarticulation may pull a vowel's centre below its target, as a fraction of
+    /// the target (0.3).
+    pub vowel_floor: f32,
+    /// Least openness (after closures and loudness) in a vowel's centre, 0..1 (0.5).
+    pub vowel_open_min: f32,
+    /// Largest part of a phone a transition may move into with the lead (0.15).
     pub max_lead_fraction: f64,
     /// Pauses shorter than this (ms) inside speech relax the mouth instead of closing it
     /// (default 120, Rhubarb's hold threshold).
@@ -72,18 +175,20 @@ pub struct TimingOptions {
 
 impl Default for TimingOptions {
     fn default() -> Self {
+        let f = builtin_file();
         Self {
             fps: 30.0,
             lead_ms: DEFAULT_LEAD_MS,
             shift_ms: 0.0,
-            vowel_attack_ms: 120.0,
-            vowel_release_ms: 150.0,
-            consonant_attack_ms: 60.0,
-            consonant_release_ms: 40.0,
-            max_lead_fraction: 0.15,
-            short_pause_ms: 120.0,
-            openness_floor: 0.6,
-            loudness_range_db: 30.0,
+            classes: f.classes,
+            centre_margin: f.centre_margin,
+            max_ramp_fraction: f.max_ramp_fraction,
+            vowel_floor: f.vowel_floor,
+            vowel_open_min: f.vowel_open_min,
+            max_lead_fraction: f.max_lead_fraction,
+            short_pause_ms: f.short_pause_ms,
+            openness_floor: f.openness_floor,
+            loudness_range_db: f.loudness_range_db,
             acoustic_in_silence: true,
             phones: PhoneMap::builtin(),
         }
@@ -91,19 +196,21 @@ impl Default for TimingOptions {
 }
 
 impl TimingOptions {
-    fn validate(&self) -> Result<()> {
-        let pos = [
-            ("fps", self.fps),
-            ("vowel_attack_ms", self.vowel_attack_ms),
-            ("vowel_release_ms", self.vowel_release_ms),
-            ("consonant_attack_ms", self.consonant_attack_ms),
-            ("consonant_release_ms", self.consonant_release_ms),
-        ];
-        for (name, v) in pos {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(Error::Parameter(format!(
-                    "{name} must be positive, got {v}"
-                )));
+    /// Checks every option; a lead over 125 ms is allowed with a warning.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.fps.is_finite() && self.fps > 0.0) {
+            return Err(Error::Parameter(format!(
+                "fps must be positive, got {}",
+                self.fps
+            )));
+        }
+        for (name, t) in self.classes.all() {
+            for (what, v) in [("attack_ms", t.attack_ms), ("release_ms", t.release_ms)] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(Error::Parameter(format!(
+                        "{name} {what} must be positive, got {v}"
+                    )));
+                }
             }
         }
         if self.fps > 1000.0 {
@@ -130,38 +237,87 @@ impl TimingOptions {
                 self.shift_ms
             )));
         }
-        if !(0.0..=0.5).contains(&self.max_lead_fraction) {
+        if !(self.centre_margin > 0.0 && self.centre_margin < 0.5) {
             return Err(Error::Parameter(format!(
-                "max_lead_fraction must be in 0..0.5, got {}",
-                self.max_lead_fraction
+                "centre_margin must be in 0..0.5, got {}",
+                self.centre_margin
             )));
         }
-        if !(0.0..=1.0).contains(&self.openness_floor) {
+        if !(0.0..=self.centre_margin).contains(&self.max_lead_fraction) {
             return Err(Error::Parameter(format!(
-                "openness_floor must be in 0..1, got {}",
-                self.openness_floor
+                "max_lead_fraction must be in 0..centre_margin ({}), got {}",
+                self.centre_margin, self.max_lead_fraction
             )));
+        }
+        if !(self.max_ramp_fraction > 0.0 && self.max_ramp_fraction <= 1.0) {
+            return Err(Error::Parameter(format!(
+                "max_ramp_fraction must be in 0..1, got {}",
+                self.max_ramp_fraction
+            )));
+        }
+        for (name, v, hi) in [
+            ("openness_floor", self.openness_floor, 1.0),
+            ("vowel_open_min", self.vowel_open_min, 1.0),
+            ("vowel_floor", self.vowel_floor, 0.5),
+        ] {
+            if !(0.0..=hi).contains(&v) {
+                return Err(Error::Parameter(format!(
+                    "{name} must be in 0..{hi}, got {v}"
+                )));
+            }
         }
         if !(self.loudness_range_db.is_finite() && self.loudness_range_db > 0.0) {
             return Err(Error::Parameter(
                 "loudness_range_db must be positive".into(),
             ));
         }
+        if !(self.short_pause_ms.is_finite() && self.short_pause_ms >= 0.0) {
+            return Err(Error::Parameter("short_pause_ms must be ≥ 0".into()));
+        }
         Ok(())
     }
 }
 
-/// A segment as the model sees it: resolved phone info and its visual interval.
+/// A segment as the model sees it: resolved phone info, its audio and visual intervals.
 #[derive(Debug, Clone)]
 struct Visual {
     info: PhoneInfo,
+    /// Audio interval (after the global shift).
+    s: f64,
+    e: f64,
     /// Visual interval (after the lead).
     vs: f64,
     ve: f64,
     /// Attack and release time constants, s (already divided by 3).
     tau_att: f64,
     tau_rel: f64,
-    closure: bool,
+}
+
+impl Visual {
+    fn closure(&self) -> bool {
+        self.info.class == PhoneClass::Closure
+    }
+
+    /// The centre in audio time, where the phone holds its shape.
+    fn centre(&self, margin: f64) -> (f64, f64) {
+        let d = self.e - self.s;
+        (self.s + margin * d, self.e - margin * d)
+    }
+
+    /// 0..1: how much the vowel's floors apply at `t` (1 in its centre, fading to 0 at its
+    /// visual ends).
+    fn floor_weight(&self, t: f64, margin: f64) -> f64 {
+        let (a, b) = self.centre(margin);
+        if t < self.vs || t > self.ve {
+            0.0
+        } else if t < a {
+            smoothstep((t - self.vs) / (a - self.vs).max(1e-9))
+        } else if t > b {
+            smoothstep((self.ve - t) / (self.ve - b).max(1e-9))
+        } else {
+            1.0
+        }
+    }
 }
 
 /// Turns an alignment into a track of mouth-shape weights.
@@ -197,33 +353,7 @@ pub fn track_from_alignment(
     }
     let visuals = resolve(al, duration_s, opts);
     let ci = track.shape_index(CLOSED).unwrap_or(5);
-
-    // Closure weight per frame, with the minimum hold.
-    let mut closure = vec![0.0f64; frames];
-    let att_c = opts.consonant_attack_ms / 1000.0;
-    let rel_c = opts.consonant_release_ms / 1000.0;
-    for v in visuals.iter().filter(|v| v.closure) {
-        let first = frame_of(v.vs - att_c, opts.fps, frames);
-        let last = frame_of(v.ve + rel_c, opts.fps, frames);
-        let mut inside = false;
-        for (n, c) in closure.iter_mut().enumerate().take(last + 1).skip(first) {
-            let t = (n as f64 + 0.5) / opts.fps;
-            let w = if t < v.vs {
-                smoothstep(1.0 - (v.vs - t) / att_c)
-            } else if t > v.ve {
-                smoothstep(1.0 - (t - v.ve) / rel_c)
-            } else {
-                inside = true;
-                1.0
-            };
-            *c = c.max(w);
-        }
-        if !inside && frames > 0 {
-            let mid = 0.5 * (v.vs + v.ve);
-            let n = ((mid * opts.fps - 0.5).round().max(0.0) as usize).min(frames - 1);
-            closure[n] = 1.0;
-        }
-    }
+    let (closure, forced) = closure_weights(&visuals, opts, frames);
 
     let gain = loudness_gain(acoustic, opts, frames);
     let acoustic_vowels = acoustic.map(|a| {
@@ -232,6 +362,9 @@ pub fn track_from_alignment(
             .map(|v| a.shape_index(v))
             .collect::<Vec<Option<usize>>>()
     });
+    let margin = opts.centre_margin;
+    let keep = 1.0 - f64::from(opts.vowel_floor);
+    let open_min = f64::from(opts.vowel_open_min);
 
     let mut lo = 0usize;
     for n in 0..frames {
@@ -244,6 +377,13 @@ pub fn track_from_alignment(
         let mut acc = [0.0f64; 6];
         let mut here: Option<&Visual> = None;
         for v in &visuals[lo..] {
+            if t >= v.vs && t <= v.ve && here.is_none() {
+                here = Some(v);
+            }
+            if v.closure() {
+                // Lips shut are layer 3; the shape blends across them.
+                continue;
+            }
             let d = if t < v.vs {
                 let x = (v.vs - t) / v.tau_att;
                 if x > 9.0 {
@@ -257,7 +397,6 @@ pub fn track_from_alignment(
                 }
                 (-x).exp()
             } else {
-                here = Some(v);
                 1.0
             } * f64::from(v.info.dominance);
             sum += d;
@@ -265,15 +404,48 @@ pub fn track_from_alignment(
                 *a += d * f64::from(w);
             }
         }
-        let c = closure[n];
-        let row = &mut track.weights[n];
-        let g = f64::from(gain[n]);
-        for k in 0..5 {
-            let v = if sum > 0.0 { acc[k] / sum } else { 0.0 };
-            row[k] = (v * (1.0 - c) * g).clamp(0.0, 1.0) as f32;
+        let mut shape = [0.0f64; 6];
+        if sum > 0.0 {
+            for (s, a) in shape.iter_mut().zip(acc) {
+                *s = a / sum;
+            }
         }
-        let v5 = if sum > 0.0 { acc[5] / sum } else { 0.0 };
-        row[ci] = (c + (1.0 - c) * v5).clamp(0.0, 1.0) as f32;
+
+        // Layers 2 and 4: the vowel's floors, weighted from 0 at its visual ends to 1 in its
+        // centre.
+        let mut phi = 0.0f64;
+        if let Some(v) = here.filter(|v| v.info.class == PhoneClass::Vowel) {
+            phi = v.floor_weight(t, margin);
+            let target = v.info.target.map(f64::from);
+            if let Some((k, &tk)) = target[..5]
+                .iter()
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(b.1))
+                && tk > 0.0
+            {
+                let need = phi * keep * tk;
+                if shape[k] < need {
+                    let lambda = ((need - shape[k]) / (tk - shape[k])).clamp(0.0, 1.0);
+                    for (s, t) in shape.iter_mut().zip(target) {
+                        *s = (1.0 - lambda) * *s + lambda * t;
+                    }
+                }
+            }
+        }
+
+        let mut c = closure[n];
+        let g = f64::from(gain[n]);
+        let open = if forced[n] {
+            1.0 - c
+        } else {
+            c = c.min(1.0 - phi * open_min);
+            ((1.0 - c) * g).max(phi * open_min)
+        };
+        let row = &mut track.weights[n];
+        for k in 0..5 {
+            row[k] = (shape[k] * open).clamp(0.0, 1.0) as f32;
+        }
+        row[ci] = (c + (1.0 - c) * shape[5]).clamp(0.0, 1.0) as f32;
 
         // Speech inside a labelled silence: show what the acoustics hear, never above it.
         if opts.acoustic_in_silence
@@ -294,6 +466,87 @@ pub fn track_from_alignment(
         }
     }
     Ok(track)
+}
+
+/// Layer 3: the closure weight per frame, and which frames were forced shut because their run
+/// is shorter than a frame.
+fn closure_weights(
+    visuals: &[Visual],
+    opts: &TimingOptions,
+    frames: usize,
+) -> (Vec<f64>, Vec<bool>) {
+    let mut closure = vec![0.0f64; frames];
+    let mut forced = vec![false; frames];
+    if frames == 0 {
+        return (closure, forced);
+    }
+    let timing = opts.classes.closure;
+    let (att, rel) = (timing.attack_ms / 1000.0, timing.release_ms / 1000.0);
+    let frac = opts.max_ramp_fraction;
+    let mut k = 0;
+    while k < visuals.len() {
+        if !visuals[k].closure() {
+            k += 1;
+            continue;
+        }
+        // A run of consecutive closures stays shut between them.
+        let first = k;
+        while k + 1 < visuals.len() && visuals[k + 1].closure() {
+            k += 1;
+        }
+        let last = k;
+        k += 1;
+        let (s, e) = (visuals[first].vs, visuals[last].ve);
+        // Each ramp is centred on the visual boundary; the part inside the run stops at the
+        // closure's centre (audio time), the part outside takes at most `max_ramp_fraction` of
+        // the neighbouring phone.
+        let core_start = visuals[first].centre(opts.centre_margin).0;
+        let core_end = visuals[last].centre(opts.centre_margin).1;
+        let (a1, a2) = first.checked_sub(1).map_or((0.0, 0.0), |p| {
+            let v = &visuals[p];
+            (
+                (0.5 * att).min(frac * (v.ve - v.vs)),
+                (0.5 * att).min(core_start - s).max(0.0),
+            )
+        });
+        let (r1, r2) = visuals.get(last + 1).map_or((0.0, 0.0), |n| {
+            (
+                (0.5 * rel).min(e - core_end).max(0.0),
+                (0.5 * rel).min(frac * (n.ve - n.vs)),
+            )
+        });
+        let (shut, open) = (s + a2, e - r1);
+        let lo = frame_of(s - a1, opts.fps, frames);
+        let hi = frame_of(e + r2, opts.fps, frames) + 1;
+        let mut inside = false;
+        for (n, c) in closure.iter_mut().enumerate().take(hi + 1).skip(lo) {
+            let t = (n as f64 + 0.5) / opts.fps;
+            let w = if t < shut {
+                if a1 + a2 > 0.0 {
+                    smoothstep((t - (s - a1)) / (a1 + a2))
+                } else {
+                    0.0
+                }
+            } else if t > open {
+                if r1 + r2 > 0.0 {
+                    1.0 - smoothstep((t - open) / (r1 + r2))
+                } else {
+                    0.0
+                }
+            } else {
+                inside = true;
+                1.0
+            };
+            *c = c.max(w);
+        }
+        if !inside {
+            let mid = 0.5 * (shut + open);
+            let n = ((mid * opts.fps - 0.5).round().max(0.0) as usize).min(frames - 1);
+            closure[n] = 1.0;
+            forced[n] = true;
+        }
+    }
+    (closure, forced)
 }
 
 fn smoothstep(x: f64) -> f64 {
@@ -356,6 +609,52 @@ fn loudness_gain(acoustic: Option<&Track>, opts: &TimingOptions, frames: usize) 
             raw[lo..=hi].iter().sum::<f32>() / (hi - lo + 1) as f32
         })
         .collect()
+}
+
+/// Moves a track made without an alignment (the acoustic track) in time by `shift_ms + lead_ms`
+/// (positive = picture earlier), as [`TimingOptions`] would move an alignment: there are no
+/// phone boundaries to bound the lead by, so the lead is a plain shift as well. Weights and
+/// loudness are interpolated linearly between frames and held at the ends; `lead_ms` is
+/// recorded in the track. Keys, if any, are dropped (reduce after shifting).
+pub fn shift_track(track: &Track, shift_ms: f64, lead_ms: f64) -> Result<Track> {
+    if !(lead_ms.is_finite() && lead_ms >= 0.0) {
+        return Err(Error::Parameter(format!(
+            "lead_ms must be ≥ 0 (use shift_ms for a delay), got {lead_ms}"
+        )));
+    }
+    if !shift_ms.is_finite() || shift_ms.abs() > 10_000.0 {
+        return Err(Error::Parameter(format!(
+            "shift_ms {shift_ms} is out of range"
+        )));
+    }
+    let mut out = track.clone();
+    out.lead_ms = lead_ms;
+    out.keys = None;
+    let by = (shift_ms + lead_ms) / 1000.0 * track.fps;
+    let n = track.len();
+    if by == 0.0 || n == 0 {
+        return Ok(out);
+    }
+    let at = |n_out: usize| -> (usize, usize, f32) {
+        let x = (n_out as f64 + by).clamp(0.0, (n - 1) as f64);
+        let i = x.floor() as usize;
+        let j = (i + 1).min(n - 1);
+        (i, j, (x - i as f64) as f32)
+    };
+    for k in 0..n {
+        let (i, j, f) = at(k);
+        for (c, w) in out.weights[k].iter_mut().enumerate() {
+            *w = track.weights[i][c] * (1.0 - f) + track.weights[j][c] * f;
+        }
+        if let (Some(&a), Some(&b), Some(l)) = (
+            track.loudness_db.get(i),
+            track.loudness_db.get(j),
+            out.loudness_db.get_mut(k),
+        ) {
+            *l = a * (1.0 - f) + b * f;
+        }
+    }
+    Ok(out)
 }
 
 /// Fills gaps with silence, resolves phone context (N and q before closures, q holding the
@@ -437,7 +736,8 @@ fn resolve(al: &Alignment, duration_s: f64, opts: &TimingOptions) -> Vec<Visual>
         })
         .collect();
     let closed = [0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
-    for k in 0..infos.len() {
+    // Backwards, so that `N q p` closes from the N on.
+    for k in (0..infos.len()).rev() {
         let next_closure = infos
             .get(k + 1)
             .is_some_and(|i| i.class == PhoneClass::Closure);
@@ -447,6 +747,11 @@ fn resolve(al: &Alignment, duration_s: f64, opts: &TimingOptions) -> Vec<Visual>
                 infos[k].target = closed;
                 infos[k].dominance = crate::phones::class_dominance(PhoneClass::Closure);
             }
+            _ => {}
+        }
+    }
+    for k in 0..infos.len() {
+        match infos[k].class {
             PhoneClass::Geminate => {
                 // っ before a non-labial: the mouth holds the previous vowel, half-closed.
                 if let Some(prev) = k.checked_sub(1).map(|p| infos[p].clone())
@@ -482,19 +787,15 @@ fn resolve(al: &Alignment, duration_s: f64, opts: &TimingOptions) -> Vec<Visual>
         } else {
             s.end - lead.min(opts.max_lead_fraction * s.duration())
         };
-        let (att, rel) = match info.class {
-            PhoneClass::Vowel | PhoneClass::Silence => {
-                (opts.vowel_attack_ms, opts.vowel_release_ms)
-            }
-            _ => (opts.consonant_attack_ms, opts.consonant_release_ms),
-        };
+        let ct = opts.classes.get(info.class);
         out.push(Visual {
-            closure: info.class == PhoneClass::Closure,
             info,
+            s: s.start,
+            e: s.end,
             vs,
             ve,
-            tau_att: att / 3000.0,
-            tau_rel: rel / 3000.0,
+            tau_att: ct.attack_ms / 3000.0,
+            tau_rel: ct.release_ms / 3000.0,
         });
     }
     out
@@ -515,4 +816,35 @@ pub fn unknown_phones(al: &Alignment, phones: &PhoneMap) -> Vec<(String, usize)>
         })
         .map(|s| (s.phone.clone(), s.line))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_asset_parses_and_validates() {
+        let f: TimingFile = serde_json::from_str(BUILTIN).expect("assets/timing.json");
+        assert_eq!(f.version, 1);
+        TimingOptions::default().validate().expect("defaults valid");
+        // The stated guarantee: a voiced vowel's centre is open beyond the 0.25 that counts as
+        // closed.
+        let o = TimingOptions::default();
+        assert!((1.0 - o.vowel_floor) * o.vowel_open_min > 0.3);
+    }
+
+    #[test]
+    fn shift_track_moves_the_curve() {
+        let mut t = Track::zeros(100.0, 100, 1.0);
+        t.weights[50][0] = 1.0;
+        let s = shift_track(&t, 20.0, 0.0).expect("shift");
+        assert_eq!(s.weights[48][0], 1.0);
+        assert_eq!(s.weights[50][0], 0.0);
+        let l = shift_track(&t, 0.0, 40.0).expect("lead");
+        assert_eq!(l.weights[46][0], 1.0);
+        assert_eq!(l.lead_ms, 40.0);
+        let d = shift_track(&t, -10.0, 0.0).expect("delay");
+        assert_eq!(d.weights[51][0], 1.0);
+        assert!(shift_track(&t, 0.0, -1.0).is_err());
+    }
 }

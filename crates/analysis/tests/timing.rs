@@ -237,6 +237,160 @@ fn loudness_scales_openness_not_identity() {
     assert_eq!(t.loudness_db[27], -10.0);
 }
 
+/// Frames whose centre lies in the central 60 % of `seg` (the scorer's "centre").
+fn centre_frames(t: &Track, seg: &Segment) -> Vec<usize> {
+    let d = seg.end - seg.start;
+    let marg = (1.0 - 0.6) / 2.0;
+    (0..t.len())
+        .filter(|&n| {
+            let x = t.time(n);
+            x >= seg.start + marg * d && x <= seg.end - marg * d
+        })
+        .collect()
+}
+
+fn run_lead(a: &Alignment, fps: f64, lead_ms: f64) -> Track {
+    let opts = TimingOptions {
+        fps,
+        lead_ms,
+        ..TimingOptions::default()
+    };
+    track_from_alignment(a, None, a.segments.last().map_or(0.0, |s| s.end), &opts).expect("track")
+}
+
+#[test]
+fn a_one_frame_vowel_between_closures_opens() {
+    // m a m a: the first /a/ lasts one frame at the animation rate.
+    for fps in [24.0, 30.0] {
+        let frame = 1.0 / fps;
+        for offset in [0.0, 0.004, 0.009, 0.013, 0.017, 0.021] {
+            for lead in [0.0, 40.0] {
+                let a = al(&[
+                    ("silB", 0.2 + offset),
+                    ("m", 0.06),
+                    ("a", frame),
+                    ("m", 0.06),
+                    ("a", 0.1),
+                    ("silE", 0.2),
+                ]);
+                let t = run_lead(&a, fps, lead);
+                for n in centre_frames(&t, &a.segments[2]) {
+                    let row = &t.weights[n];
+                    assert!(
+                        row[0] >= 0.3 && row[1..5].iter().all(|&w| w < row[0]),
+                        "fps {fps} offset {offset} lead {lead} frame {n}: {row:?}"
+                    );
+                }
+                for k in [1, 3] {
+                    for n in centre_frames(&t, &a.segments[k]) {
+                        assert!(
+                            t.weights[n][..5].iter().all(|&w| w < 0.25),
+                            "{:?}",
+                            t.weights[n]
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn consecutive_closures_stay_shut_between_them() {
+    for spec in [
+        [("a", 0.1), ("m", 0.05), ("b", 0.05), ("a", 0.1)],
+        [("a", 0.1), ("N", 0.06), ("m", 0.05), ("a", 0.1)],
+        [("a", 0.1), ("q", 0.06), ("p", 0.05), ("a", 0.1)],
+    ] {
+        let mut s = vec![("silB", 0.2)];
+        s.extend(spec);
+        s.push(("silE", 0.2));
+        let a = al(&s);
+        for lead in [0.0, 40.0] {
+            let t = run_lead(&a, 100.0, lead);
+            // From the centre of the first closure to the centre of the second: shut.
+            let (c1, c2) = (&a.segments[2], &a.segments[3]);
+            let from = c1.start + 0.2 * (c1.end - c1.start);
+            let to = c2.end - 0.2 * (c2.end - c2.start);
+            for n in frames_in(&t, from, to) {
+                assert!(
+                    t.weight(n, CLOSED) > 0.999 && t.weights[n][..5].iter().all(|&w| w < 1e-3),
+                    "{spec:?} lead {lead} frame {n}: {:?}",
+                    t.weights[n]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn transitions_are_smooth() {
+    // Between two long vowels the shape moves over tens of ms, not in one frame.
+    let a = al(&[("silB", 0.3), ("a", 0.15), ("o", 0.15), ("silE", 0.3)]);
+    for lead in [0.0, 40.0] {
+        let t = run_lead(&a, 100.0, lead);
+        for n in 1..t.len() {
+            for k in 0..6 {
+                let d = (t.weights[n][k] - t.weights[n - 1][k]).abs();
+                assert!(d < 0.35, "lead {lead} frame {n} shape {k}: step {d}");
+            }
+        }
+    }
+    // A lip release takes more than one frame at 100 fps: some frame lies between shut and open.
+    let a = al(&[
+        ("silB", 0.3),
+        ("a", 0.1),
+        ("p", 0.08),
+        ("a", 0.1),
+        ("silE", 0.3),
+    ]);
+    let t = run_lead(&a, 100.0, 0.0);
+    let b = t.frame_at(0.48);
+    let between = (b.saturating_sub(3)..b + 4)
+        .filter(|&n| (0.1..0.9).contains(&t.weight(n, CLOSED)))
+        .count();
+    assert!(between >= 1, "{:?}", &t.weights[b - 3..b + 4]);
+}
+
+#[test]
+fn lead_and_shift_work_without_an_alignment() {
+    use kuchipaku_analysis::pipeline::{AnalyzeOptions, analyze};
+    let wav = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/sample/spk1_s01.wav"
+    );
+    let with = |shift_ms: f64, lead_ms: f64| {
+        analyze(
+            wav.as_ref(),
+            &AnalyzeOptions {
+                fps: 100.0,
+                timing: TimingOptions {
+                    shift_ms,
+                    lead_ms,
+                    ..TimingOptions::default()
+                },
+                ..AnalyzeOptions::default()
+            },
+        )
+        .expect("analyze")
+    };
+    let base = with(0.0, 0.0);
+    let shifted = with(50.0, 0.0);
+    let led = with(0.0, 30.0);
+    assert_eq!(led.lead_ms, 30.0);
+    let mut moved = 0.0f32;
+    for n in 0..base.len() - 5 {
+        for k in 0..6 {
+            assert!((shifted.weights[n][k] - base.weights[n + 5][k]).abs() < 1e-5);
+            moved = moved.max((shifted.weights[n][k] - base.weights[n][k]).abs());
+        }
+        if n + 3 < base.len() {
+            assert!((led.weights[n][0] - base.weights[n + 3][0]).abs() < 1e-5);
+        }
+    }
+    assert!(moved > 0.1, "the shift changed nothing");
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
@@ -254,5 +408,28 @@ proptest! {
         }
         let k = reduce(&t, 0.02);
         prop_assert!(k.max_deviation(&t) <= 0.02);
+    }
+
+    /// Any alignment whose phones are at least 45 ms (so every closure holds a frame centre at
+    /// 24 fps): every vowel centre frame is open on its own vowel and every closure centre frame
+    /// shut, the scorer's definitions, at any fps and lead.
+    #[test]
+    fn centres_hold_their_shape(spec in prop::collection::vec((prop::sample::select(vec!["a", "i", "u", "e", "o", "m", "p", "b", "k", "s", "N", "q", "sp", "r", "a:"]), 0.045f64..0.3), 1..30), fps in prop::sample::select(vec![24.0, 30.0, 60.0, 100.0]), lead in prop::sample::select(vec![0.0, 40.0, 80.0])) {
+        let a = al(&spec);
+        let t = run_lead(&a, fps, lead);
+        for seg in &a.segments {
+            let v = "aiueo".find(seg.phone.trim_end_matches(':'));
+            let closure = matches!(seg.phone.as_str(), "m" | "p" | "b");
+            for n in centre_frames(&t, seg) {
+                let row = &t.weights[n];
+                if let Some(v) = v {
+                    prop_assert!(row[v] >= 0.3, "{} frame {n}: {row:?}", seg.phone);
+                    prop_assert!((0..5).all(|k| k == v || row[k] < row[v]), "{} frame {n}: {row:?}", seg.phone);
+                }
+                if closure {
+                    prop_assert!(row[..5].iter().all(|&w| w < 0.25), "{} frame {n}: {row:?}", seg.phone);
+                }
+            }
+        }
     }
 }
