@@ -20,11 +20,12 @@
 //!    again, so the curve stays continuous.
 //! 3. **Closures** (m/b/p, `N` or `q` before them, Rhubarb `A`): a closure weight `c` that is 1
 //!    across a run of consecutive closures (m-b, N-m, q-p stay shut between them), ramps in
-//!    (smoothstep) over the closure class's `attack_ms` and out over its `release_ms`, each ramp
-//!    centred on the run's visual boundary; the half inside the run stops where the closure's
-//!    centre begins (so the centre is shut), the half outside takes at most
-//!    `max_ramp_fraction` of the neighbouring phone. It scales the vowels down
-//!    (`vowels·(1 − c)`) and sets `m_b_p`. A run that no frame centre
+//!    (smoothstep) over the closure class's `attack_ms` before the run's visual start (the lips
+//!    meet as the closure's sound starts) and out over its `release_ms` centred on the run's
+//!    visual end (the half inside the run stops where the closure's centre ends, so the centre
+//!    is shut; opening across the boundary keeps an aligner's late release from closing the
+//!    vowel after it). The part outside the run takes at most `max_ramp_fraction` of the
+//!    neighbouring phone. It scales the vowels down (`vowels·(1 − c)`) and sets `m_b_p`. A run that no frame centre
 //!    falls in (a short /p/ at 24–30 fps) still gets the frame nearest its centre fully
 //!    closed, so no closure is ever lost; those frames are the only ones the floor of layer 4
 //!    does not touch.
@@ -497,17 +498,14 @@ fn closure_weights(
         let last = k;
         k += 1;
         let (s, e) = (visuals[first].vs, visuals[last].ve);
-        // Each ramp is centred on the visual boundary; the part inside the run stops at the
-        // closure's centre (audio time), the part outside takes at most `max_ramp_fraction` of
-        // the neighbouring phone.
-        let core_start = visuals[first].centre(opts.centre_margin).0;
+        // The lips close before the run (they meet as the closure's sound starts) and open
+        // across its end: the release ramp is centred on the boundary, its half inside the run
+        // stopping where the closure's centre (audio time) ends. The part outside the run takes
+        // at most `max_ramp_fraction` of the neighbouring phone.
         let core_end = visuals[last].centre(opts.centre_margin).1;
         let (a1, a2) = first.checked_sub(1).map_or((0.0, 0.0), |p| {
             let v = &visuals[p];
-            (
-                (0.5 * att).min(frac * (v.ve - v.vs)),
-                (0.5 * att).min(core_start - s).max(0.0),
-            )
+            (att.min(frac * (v.ve - v.vs)), 0.0)
         });
         let (r1, r2) = visuals.get(last + 1).map_or((0.0, 0.0), |n| {
             (

@@ -379,6 +379,7 @@ fn corpus_figures() {
                     let julius_path = root.join("julius/default").join(format!("{name}.lab"));
                     let truth = read_lab(&truth_path);
                     // The Julius labels repaired as the pipeline repairs them, for the steps.
+                    let raw = read_lab(&julius_path);
                     let (samples, sr) = read_i16(&wav).expect("wav");
                     let mut rep = read_alignment(&julius_path, None).expect("julius");
                     repair_zero_strip(&mut rep, &samples, sr);
@@ -441,7 +442,11 @@ fn corpus_figures() {
                                 }
                             }
                         }
-                        for (label, segs) in [("steps_exact", &truth), ("steps_julius", &rep)] {
+                        for (label, segs) in [
+                            ("steps_exact", &truth),
+                            ("steps_julius", &rep),
+                            ("steps_julius_raw", &raw),
+                        ] {
                             let csv = steps_csv(segs, fps);
                             let cond = format!("{label}_{fps}fps");
                             mine.push((cond, score_csv(&truth, &csv, fps), Some(csv)));
@@ -503,10 +508,10 @@ fn corpus_figures() {
         ("exact_30fps_lead0", [100.0, 100.0, 0.0]),
         ("exact_100fps_lead40", [100.0, 100.0, 0.0]),
         ("exact_30fps_lead40", [100.0, 100.0, 0.0]),
-        ("julius_100fps_lead0", [94.0, 92.4, 2.4]),
-        ("julius_30fps_lead0", [94.4, 90.0, 2.4]),
-        ("julius_100fps_lead40", [94.9, 93.2, 1.6]),
-        ("julius_30fps_lead40", [94.9, 92.7, 2.0]),
+        ("julius_100fps_lead0", [93.6, 93.3, 2.8]),
+        ("julius_30fps_lead0", [93.8, 92.3, 3.2]),
+        ("julius_100fps_lead40", [94.5, 93.9, 2.0]),
+        ("julius_30fps_lead40", [94.3, 93.1, 2.4]),
     ];
     for (cond, [v, c, fc]) in stated {
         let a = get(cond);
@@ -522,19 +527,13 @@ fn corpus_figures() {
             assert!(a.false_closed() <= 2.0, "{cond}: {}", a.show());
         } else {
             let fps = if cond.contains("_30fps") { "30" } else { "100" };
-            let steps = get(&format!("steps_julius_{fps}fps"));
-            assert!(
-                a.vowel() > steps.vowel(),
-                "{cond}: {} / steps {}",
-                a.show(),
-                steps.show()
-            );
-            assert!(
-                a.closure() > steps.closure(),
-                "{cond}: {} / steps {}",
-                a.show(),
-                steps.show()
-            );
+            // The repaired labels drawn as steps, and the labels as they are (lab_to_csv.py).
+            for steps in ["steps_julius", "steps_julius_raw"] {
+                let steps = get(&format!("{steps}_{fps}fps"));
+                let (me, them) = (a.show(), steps.show());
+                assert!(a.vowel() > steps.vowel(), "{cond}: {me} / steps {them}");
+                assert!(a.closure() > steps.closure(), "{cond}: {me} / steps {them}");
+            }
             assert!(a.false_closed() <= 4.0, "{cond}: {}", a.show());
         }
     }
