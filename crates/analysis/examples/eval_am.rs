@@ -109,7 +109,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut seconds = 0.0;
     let mut audio_s = 0.0;
     for wav in &files {
-        let stem = wav.file_stem().unwrap_or_default().to_string_lossy().to_string();
+        let stem = wav
+            .file_stem()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .to_string();
         let Ok(text) = std::fs::read_to_string(wav.with_extension("txt")) else {
             continue;
         };

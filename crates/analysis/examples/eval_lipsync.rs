@@ -40,14 +40,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut calibrations: HashMap<String, Calibration> = HashMap::new();
     let tmp = tempdir(&out);
     for wav in &files {
-        let stem = wav.file_stem().unwrap_or_default().to_string_lossy().to_string();
+        let stem = wav
+            .file_stem()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .to_string();
         let spk = stem.split('_').next().unwrap_or("").to_string();
-        let src = if gain != 1.0 { scaled(wav, gain, &tmp)? } else { wav.clone() };
+        let src = if gain != 1.0 {
+            scaled(wav, gain, &tmp)?
+        } else {
+            wav.clone()
+        };
         let mut o = AnalyzeOptions {
             fps,
-            lead_ms: lead,
             ..AnalyzeOptions::default()
         };
+        o.timing.lead_ms = lead;
         match mode.as_str() {
             "loop" => {}
             "acoustic" => {

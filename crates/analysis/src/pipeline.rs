@@ -5,17 +5,17 @@
 //! acoustic track informing vowel openness. Keys are reduced when `max_error` is given.
 
 use crate::acoustic::{AcousticOptions, analyze_acoustic_file};
+use crate::align::Alignment;
 use crate::align::{Format, check_duration, read_alignment};
+use crate::am::model::AcousticModel;
+use crate::am::{aligner::AlignOptions, binhmm, kana, phoneloop::LoopOptions, recognize};
 use crate::calibration::Calibration;
 use crate::julius;
 use crate::keyframes::reduce;
 use crate::phones::PhoneMap;
-use crate::timing::{DEFAULT_LEAD_MS, TimingOptions, track_from_alignment, unknown_phones};
+use crate::timing::{TimingOptions, shift_track, track_from_alignment, unknown_phones};
 use crate::track::{Track, TrackSource};
 use crate::{Error, Result};
-use crate::align::Alignment;
-use crate::am::model::AcousticModel;
-use crate::am::{aligner::AlignOptions, binhmm, kana, phoneloop::LoopOptions, recognize};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -32,9 +32,6 @@ pub struct AnalyzeOptions {
     pub alignment: Option<PathBuf>,
     /// TextGrid tier / MLF entry to read from the alignment.
     pub tier: Option<String>,
-    /// Visual lead in ms (default [`DEFAULT_LEAD_MS`]). `timing.lead_ms` works too: whichever
-    /// is changed from the default is used.
-    pub lead_ms: f64,
     /// Reduce to keys within this error (weights), e.g. 0.02.
     pub max_error: Option<f32>,
     /// Put back the time Julius's zero stripping (its default) deleted, when the alignment is
@@ -47,7 +44,9 @@ pub struct AnalyzeOptions {
     pub julius_bias_ms: Option<f64>,
     /// A per-character phone map laid over the built-in one.
     pub phone_map: Option<PathBuf>,
-    /// The remaining timing parameters (`fps` above takes precedence).
+    /// The timing parameters (`fps` above takes precedence). `timing.lead_ms` (visual lead,
+    /// default [`crate::timing::DEFAULT_LEAD_MS`]) and `timing.shift_ms` apply to tracks made
+    /// without an alignment too, as a plain shift ([`shift_track`]).
     pub timing: TimingOptions,
     /// What the audio says, in kana or romaji: aligned with the built-in acoustic model (instead
     /// of `alignment`).
@@ -75,7 +74,6 @@ impl Default for AnalyzeOptions {
             calibration_path: None,
             alignment: None,
             tier: None,
-            lead_ms: DEFAULT_LEAD_MS,
             max_error: None,
             julius_fix: true,
             julius_bias_ms: None,
@@ -135,10 +133,6 @@ pub fn analyze(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Track> {
     let duration = acoustic.duration_s;
     let mut timing = opts.timing.clone();
     timing.fps = opts.fps;
-    // Either field may carry the user's lead: the one changed from the default wins.
-    if opts.lead_ms != DEFAULT_LEAD_MS {
-        timing.lead_ms = opts.lead_ms;
-    }
     if let Some(map) = &opts.phone_map {
         timing.phones = PhoneMap::with_overrides(map)?;
     }
@@ -149,7 +143,7 @@ pub fn analyze(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Track> {
         (None, None) => None,
     };
     let mut track = match al {
-        None => acoustic,
+        None => shift_track(&acoustic, opts.timing.shift_ms, opts.timing.lead_ms)?,
         Some(al) => track_from_alignment(&al, Some(&acoustic), duration, &timing)?,
     };
     if let Some(e) = opts.max_error {

@@ -121,10 +121,7 @@ pub fn viterbi(
         total += h.states.len();
     }
     offset.push(total);
-    let tee: Vec<f32> = hmms
-        .iter()
-        .map(|h| h.trans.get(0, h.trans.n - 1))
-        .collect();
+    let tee: Vec<f32> = hmms.iter().map(|h| h.trans.get(0, h.trans.n - 1)).collect();
 
     let ninf = f32::NEG_INFINITY;
     let mut prev = vec![ninf; total];
@@ -433,8 +430,14 @@ mod tests {
             .chain(&[0.0; 3])
             .copied()
             .collect();
-        let p = viterbi(&m, &chain(&m, &["x", "y", "x"]), &frames, 1, SearchOptions::default())
-            .unwrap();
+        let p = viterbi(
+            &m,
+            &chain(&m, &["x", "y", "x"]),
+            &frames,
+            1,
+            SearchOptions::default(),
+        )
+        .unwrap();
         let b: Vec<(usize, usize)> = p.segments.iter().map(|s| (s.start, s.end)).collect();
         assert_eq!(b, vec![(0, 4), (4, 10), (10, 13)]);
         let total: f32 = p.segments.iter().map(|s| s.score).sum();
@@ -449,8 +452,11 @@ mod tests {
         net.nodes[0].next.push((2, 0.0));
         let with_pause: Vec<f32> = [0.0, 0.0, -10.0, -10.0, 10.0, 10.0].to_vec();
         let p = viterbi(&m, &net, &with_pause, 1, SearchOptions::default()).unwrap();
-        let seq: Vec<(usize, usize, usize)> =
-            p.segments.iter().map(|s| (s.node, s.start, s.end)).collect();
+        let seq: Vec<(usize, usize, usize)> = p
+            .segments
+            .iter()
+            .map(|s| (s.node, s.start, s.end))
+            .collect();
         assert_eq!(seq, vec![(0, 0, 2), (1, 2, 4), (2, 4, 6)]);
         let no_pause: Vec<f32> = [0.0, 0.0, 0.0, 10.0, 10.0].to_vec();
         let p = viterbi(&m, &net, &no_pause, 1, SearchOptions::default()).unwrap();
@@ -466,7 +472,13 @@ mod tests {
     #[test]
     fn too_few_frames_for_the_chain_is_none() {
         let m = toy();
-        let p = viterbi(&m, &chain(&m, &["x", "y", "x"]), &[0.0, 10.0], 1, SearchOptions::default());
+        let p = viterbi(
+            &m,
+            &chain(&m, &["x", "y", "x"]),
+            &[0.0, 10.0],
+            1,
+            SearchOptions::default(),
+        );
         assert!(p.is_none());
     }
 }
