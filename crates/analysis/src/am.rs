@@ -6,6 +6,7 @@
 //! | module | holds |
 //! |---|---|
 //! | [`model`] | HMMs, Gaussian mixtures, transitions, analysis conditions |
+//! | [`packed`] | the Gaussians laid out for vector instructions (the decoder's likelihoods) |
 //! | [`binhmm`], [`mmf`] | readers of Julius `JBINHMM` and HTK ASCII MMF files |
 //! | [`mfcc`] | the model's front end (MFCC, energy, deltas, cepstral mean), batch and streaming |
 //! | [`kana`] | hiragana / katakana / romaji → the model's phones |
@@ -22,6 +23,7 @@ pub mod kana;
 pub mod mfcc;
 pub mod mmf;
 pub mod model;
+pub mod packed;
 pub mod phoneloop;
 pub mod recognize;
 pub mod vtln;

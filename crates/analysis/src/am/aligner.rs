@@ -217,16 +217,13 @@ pub fn align_features(
         search.beam *= 4.0;
     };
     // Free recognition's per-frame best, to judge the fit.
+    let packed = super::packed::PackedModel::new(model);
     let best_free: Vec<f32> = (0..t_len)
         .map(|t| {
             let x = &frames[t * dim..(t + 1) * dim];
             // The best single component of any state: within ln(mixtures) of the best state's
             // likelihood, and an order of magnitude cheaper.
-            let mut best = f32::NEG_INFINITY;
-            for s in &model.states {
-                best = best.max(s.best_component(x, best));
-            }
-            best
+            packed.best_any(x).1
         })
         .collect();
     let offset_s = opts.offset_ms / 1000.0;

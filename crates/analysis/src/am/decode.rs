@@ -9,6 +9,7 @@
 //! frame.
 
 use super::model::{AcousticModel, Hmm};
+use super::packed::PackedModel;
 
 /// One phone instance in a decoding network.
 #[derive(Debug, Clone, PartialEq)]
@@ -69,18 +70,18 @@ const NO_HIST: u32 = u32::MAX;
 
 /// Per-frame cache of state log-likelihoods.
 pub struct LikelihoodCache<'m> {
-    model: &'m AcousticModel,
+    model: &'m PackedModel,
     values: Vec<f32>,
     stamp: Vec<u32>,
     frame: u32,
 }
 
 impl<'m> LikelihoodCache<'m> {
-    pub fn new(model: &'m AcousticModel) -> Self {
+    pub fn new(model: &'m PackedModel) -> Self {
         Self {
             model,
-            values: vec![0.0; model.states.len()],
-            stamp: vec![u32::MAX; model.states.len()],
+            values: vec![0.0; model.len()],
+            stamp: vec![u32::MAX; model.len()],
             frame: 0,
         }
     }
@@ -93,7 +94,7 @@ impl<'m> LikelihoodCache<'m> {
     /// ln b_state(x) for this frame's `x`.
     pub fn get(&mut self, state: usize, x: &[f32]) -> f32 {
         if self.stamp[state] != self.frame {
-            self.values[state] = self.model.states[state].log_likelihood(x);
+            self.values[state] = self.model.log_likelihood(state, x);
             self.stamp[state] = self.frame;
         }
         self.values[state]
@@ -135,7 +136,8 @@ pub fn viterbi(
     let mut active: Vec<usize> = Vec::new();
     let mut is_active = vec![false; net.nodes.len()];
     let mut hist: Vec<Hist> = Vec::new();
-    let mut cache = LikelihoodCache::new(model);
+    let packed = PackedModel::new(model);
+    let mut cache = LikelihoodCache::new(&packed);
     let mut touched: Vec<usize> = Vec::new();
 
     for t in 0..t_len {

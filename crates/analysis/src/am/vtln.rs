@@ -10,6 +10,7 @@
 
 use super::mfcc::{Features, Frontend};
 use super::model::AcousticModel;
+use super::packed::PackedModel;
 use crate::Result;
 
 /// The factors tried first (formants 20 % lower to 34 % higher than average), then ±0.035 around
@@ -17,11 +18,12 @@ use crate::Result;
 pub const COARSE: [f64; 8] = [0.80, 0.87, 0.94, 1.0, 1.07, 1.15, 1.24, 1.34];
 
 /// At most this many frames (evenly spread) are scored per factor.
-const MAX_FRAMES: usize = 500;
+const MAX_FRAMES: usize = 300;
 
 /// The voice's warp factor (1 = the model's average voice) for samples at the model's rate.
 pub fn estimate(model: &AcousticModel, samples: &[f32]) -> Result<f64> {
     let fe = Frontend::new(&model.conditions)?;
+    let packed = PackedModel::new(model);
     let silence_state = |i: usize| {
         model
             .hmms
@@ -38,33 +40,19 @@ pub fn estimate(model: &AcousticModel, samples: &[f32]) -> Result<f64> {
     let picked: Vec<usize> = (0..base.len())
         .step_by(step)
         .filter(|&t| {
-            let x = base.frame(t);
-            let (mut best, mut arg) = (f32::NEG_INFINITY, 0);
-            for (i, s) in model.states.iter().enumerate() {
-                let l = s.best_component(x, best);
-                if l > best {
-                    best = l;
-                    arg = i;
-                }
-            }
-            !silence_state(arg)
+            !silence_state(packed.best_any(base.frame(t)).0)
         })
         .collect();
     if picked.len() < 20 {
         return Ok(1.0);
     }
+    // Each frame's best state at the previous factor is scored first: its likelihood is a tight
+    // floor, so most other states are dropped after a few dimensions.
     let score = |f: &Features| -> f64 {
         picked
             .iter()
-            .filter(|&&t| t < f.len())
-            .map(|&t| {
-                let x = f.frame(t);
-                let mut best = f32::NEG_INFINITY;
-                for s in &model.states {
-                    best = best.max(s.best_component(x, best));
-                }
-                f64::from(best)
-            })
+            .filter(|t| **t < f.len())
+            .map(|&t| f64::from(packed.best_any(f.frame(t)).1))
             .sum()
     };
     let eval = |w: f64| -> Result<f64> {
