@@ -1,7 +1,7 @@
 //! The built-in aligner on a corpus: boundaries against the truth labels and against Julius's own
 //! output with the same model (`julius/nostrip`), and the time it takes.
 //!
-//! `cargo run --release -p kuchipaku-analysis --example eval_am [-- CORPUS_DIR] [--offset-ms X]`
+//! `cargo run --release -p kuchipaku-analysis --example eval_am [-- CORPUS_DIR] [--offset-ms X] [--no-vtln]`
 //! (default corpus: `tests/corpus` of this repository).
 //!
 //! Boundaries are the ends of every segment but the last, compared where both label sequences
@@ -10,7 +10,7 @@
 
 use kuchipaku_analysis::align::read_alignment;
 use kuchipaku_analysis::am::aligner::{AlignOptions, AlignWord, align_features};
-use kuchipaku_analysis::am::{binhmm, kana, mfcc};
+use kuchipaku_analysis::am::{binhmm, kana, recognize};
 use kuchipaku_analysis::audio::read_audio;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -89,6 +89,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 i += 1;
                 opts.offset_ms = args[i].parse()?;
             }
+            "--no-vtln" => opts.vtln = false,
             "--pause-penalty" => {
                 i += 1;
                 opts.pause_penalty = args[i].parse()?;
@@ -129,10 +130,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 pause_before: w.pause_before(),
             })
             .collect();
-        let mut a = audio.clone();
-        let g = mfcc::level_gain(&a.samples);
-        a.samples.iter_mut().for_each(|s| *s *= g);
-        let feats = mfcc::features(&model.conditions, &a)?;
+        // As `kuchipaku align` does: level-normalised, warped to the voice (`--no-vtln`
+        // turns the warp off, which is what Julius computes).
+        let feats = recognize::features(model, &audio, opts.vtln)?;
         let al = align_features(
             model,
             &feats.data,

@@ -27,6 +27,9 @@ pub struct AlignWord {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AlignOptions {
     pub search: SearchOptions,
+    /// Warp the front end to the voice first (vocal-tract-length normalisation; default on).
+    /// Off, the features are exactly Julius's.
+    pub vtln: bool,
     /// Log penalty of a pause between words where the transcript marks none.
     pub pause_penalty: f32,
     /// Time of a boundary at frame `f`: `f · shift + offset_ms`. Julius's kit writes 12.5 ms (the
@@ -41,6 +44,7 @@ pub struct AlignOptions {
 impl Default for AlignOptions {
     fn default() -> Self {
         Self {
+            vtln: true,
             search: SearchOptions::default(),
             pause_penalty: -10.0,
             offset_ms: DEFAULT_OFFSET_MS,

@@ -98,7 +98,10 @@ impl PackedModel {
             .iter()
             .chain(spill.iter())
             .flat_map(|c| c.iter())
-            .map(|l| (l - best).exp())
+            .map(|l| l - best)
+            // e^-18 is below f32's resolution next to the best term's 1.
+            .filter(|d| *d > -18.0)
+            .map(f32::exp)
             .sum();
         best + sum.ln()
     }
@@ -150,11 +153,16 @@ mod tests {
             (seed >> 8) as f32 / (1u32 << 24) as f32 - 0.5
         };
         for _ in 0..20 {
-            let x: Vec<f32> = (0..model.conditions.vec_size).map(|_| 4.0 * rnd()).collect();
+            let x: Vec<f32> = (0..model.conditions.vec_size)
+                .map(|_| 4.0 * rnd())
+                .collect();
             for (i, s) in model.states.iter().enumerate() {
                 let a = s.log_likelihood(&x);
                 let b = packed.log_likelihood(i, &x);
-                assert!((a - b).abs() <= 1e-3 * a.abs().max(1.0), "state {i}: {a} vs {b}");
+                assert!(
+                    (a - b).abs() <= 1e-3 * a.abs().max(1.0),
+                    "state {i}: {a} vs {b}"
+                );
                 let c = s.best_component(&x, f32::NEG_INFINITY);
                 let d = packed.best_component(i, &x);
                 assert!((c - d).abs() <= 1e-3 * c.abs().max(1.0));

@@ -16,6 +16,9 @@ use crate::{Error, Result};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LoopOptions {
     pub search: SearchOptions,
+    /// Warp the front end to the voice first (vocal-tract-length normalisation; default on).
+    /// Off, the features are exactly Julius's.
+    pub vtln: bool,
     /// Log penalty paid on entering any phone.
     pub insertion_penalty: f32,
     /// Extra log penalty for entering a consonant (they are short and easily inserted).
@@ -27,7 +30,8 @@ pub struct LoopOptions {
 impl Default for LoopOptions {
     fn default() -> Self {
         Self {
-            search: SearchOptions { beam: 200.0 },
+            vtln: true,
+            search: SearchOptions { beam: 120.0 },
             insertion_penalty: -6.0,
             consonant_penalty: -2.0,
             offset_ms: DEFAULT_OFFSET_MS,

@@ -17,7 +17,8 @@ use crate::audio::Audio;
 
 /// The model's features for `audio` after level normalisation and resampling to the model's
 /// rate.
-pub fn features(model: &AcousticModel, audio: &Audio) -> Result<Features> {
+/// `vtln` warps the front end to the voice ([`super::vtln`]); off, the features are Julius's.
+pub fn features(model: &AcousticModel, audio: &Audio, vtln: bool) -> Result<Features> {
     let gain = mfcc::level_gain(&audio.samples);
     let mut a = if audio.sample_rate == model.conditions.sample_rate {
         audio.clone()
@@ -28,15 +29,12 @@ pub fn features(model: &AcousticModel, audio: &Audio) -> Result<Features> {
         // Clipping is not a concern: the front end works on the float values.
         a.samples.iter_mut().for_each(|s| *s *= gain);
     }
-    let warp = if std::env::var_os("KUCHIPAKU_NO_VTLN").is_some() {
-        1.0
-    } else {
+    let warp = if vtln {
         super::vtln::estimate(model, &a.samples)?
+    } else {
+        1.0
     };
     log::info!("vocal-tract-length warp {warp:.2}");
-    if std::env::var_os("KUCHIPAKU_SHOW_WARP").is_some() {
-        eprintln!("warp {warp:.2}");
-    }
     Ok(Frontend::new(&model.conditions)?
         .with_warp(warp)?
         .batch(&a.samples))
@@ -62,7 +60,7 @@ pub fn align(
     opts: &AlignOptions,
     source: &str,
 ) -> Result<PhoneAlignment> {
-    let f = features(model, audio)?;
+    let f = features(model, audio, opts.vtln)?;
     align_features(
         model,
         &f.data,
@@ -81,6 +79,6 @@ pub fn recognize(
     opts: &LoopOptions,
     source: &str,
 ) -> Result<PhoneAlignment> {
-    let f = features(model, audio)?;
+    let f = features(model, audio, opts.vtln)?;
     decode_features(model, &f.data, f.dim, audio.duration_s(), opts, source)
 }

@@ -6,7 +6,8 @@
 //! [`super::mfcc::Frontend::with_warp`]); the factor whose features the model explains best
 //! (the sum, over the voiced frames, of each frame's best state) wins, refined once on a finer
 //! grid around it. Frames where a silence model explains best are left out so that long pauses
-//! do not decide. The search needs no transcript and no calibration.
+//! do not decide. The search needs no transcript and no calibration; a long recording is searched
+//! on its middle 10 s (one voice per file).
 
 use super::mfcc::{Features, Frontend};
 use super::model::AcousticModel;
@@ -20,8 +21,18 @@ pub const COARSE: [f64; 8] = [0.80, 0.87, 0.94, 1.0, 1.07, 1.15, 1.24, 1.34];
 /// At most this many frames (evenly spread) are scored per factor.
 const MAX_FRAMES: usize = 300;
 
+/// At most this much of a long recording (its middle) is searched: one voice per file.
+const MAX_EXCERPT_S: f64 = 10.0;
+
 /// The voice's warp factor (1 = the model's average voice) for samples at the model's rate.
 pub fn estimate(model: &AcousticModel, samples: &[f32]) -> Result<f64> {
+    let max = (MAX_EXCERPT_S * f64::from(model.conditions.sample_rate)) as usize;
+    let samples = if samples.len() > max {
+        let start = (samples.len() - max) / 2;
+        &samples[start..start + max]
+    } else {
+        samples
+    };
     let fe = Frontend::new(&model.conditions)?;
     let packed = PackedModel::new(model);
     let silence_state = |i: usize| {
@@ -39,9 +50,7 @@ pub fn estimate(model: &AcousticModel, samples: &[f32]) -> Result<f64> {
     let step = base.len().div_ceil(MAX_FRAMES).max(1);
     let picked: Vec<usize> = (0..base.len())
         .step_by(step)
-        .filter(|&t| {
-            !silence_state(packed.best_any(base.frame(t)).0)
-        })
+        .filter(|&t| !silence_state(packed.best_any(base.frame(t)).0))
         .collect();
     if picked.len() < 20 {
         return Ok(1.0);
