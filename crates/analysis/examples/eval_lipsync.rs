@@ -57,9 +57,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         };
         o.timing.lead_ms = lead;
         match mode.as_str() {
-            "loop" => {}
-            "acoustic" => {
-                o.phone_loop = false;
+            "loop" | "acoustic" => {
+                o.phone_loop = mode == "loop";
                 if let Some(dir) = &calib {
                     if !calibrations.contains_key(&spk) {
                         let v = |x: &str| dir.join(format!("{spk}_vowel_{x}.wav"));

@@ -4,7 +4,7 @@
 //! by content), repairs Julius's zero stripping if asked, and runs the timing model with the
 //! acoustic track informing vowel openness. Keys are reduced when `max_error` is given.
 
-use crate::acoustic::{AcousticOptions, analyze_acoustic_file};
+use crate::acoustic::{AcousticOptions, analyze_acoustic};
 use crate::align::Alignment;
 use crate::align::{Format, check_duration, read_alignment};
 use crate::am::model::AcousticModel;
@@ -121,9 +121,15 @@ pub fn analyze(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Track> {
     {
         return Err(Error::Parameter(format!("max_error must be ≥ 0, got {e}")));
     }
-    // Block by block: memory follows the track, not the audio (a 3-hour line is fine).
-    let acoustic = analyze_acoustic_file(
-        audio_path,
+    // The audio is read once and brought to a standard level, so that a line recorded 40 dB
+    // quieter gives the same track: every threshold downstream is then relative to the speech.
+    let mut audio = crate::audio::read_audio(audio_path)?;
+    let gain = crate::am::mfcc::level_gain(&audio.samples);
+    if gain != 1.0 {
+        audio.samples.iter_mut().for_each(|s| *s *= gain);
+    }
+    let acoustic = analyze_acoustic(
+        &audio,
         &AcousticOptions {
             fps: opts.fps,
             calibration: opts.calibration.clone(),
@@ -138,8 +144,14 @@ pub fn analyze(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Track> {
     }
     let al = match (&opts.alignment, &opts.transcript) {
         (Some(path), _) => Some(alignment_file(audio_path, path, duration, &timing, opts)?),
-        (None, Some(t)) => Some(model_phones(audio_path, Some(t), opts)?),
-        (None, None) if opts.phone_loop => Some(model_phones(audio_path, None, opts)?),
+        (None, Some(t)) => Some(model_phones(&audio, audio_path, Some(t), opts)?),
+        (None, None) if opts.phone_loop => {
+            let mut al = model_phones(&audio, audio_path, None, opts)?;
+            if opts.calibration.is_some() {
+                fuse_calibrated_vowels(&mut al, &acoustic);
+            }
+            Some(al)
+        }
         (None, None) => None,
     };
     let mut track = match al {
@@ -221,6 +233,7 @@ fn alignment_file(
 
 /// Phones from the acoustic model: the transcript aligned, or the phone loop without one.
 fn model_phones(
+    audio: &crate::audio::Audio,
     audio_path: &Path,
     transcript: Option<&TranscriptText>,
     opts: &AnalyzeOptions,
@@ -229,7 +242,6 @@ fn model_phones(
         Some(m) => m,
         None => binhmm::bundled()?,
     };
-    let audio = crate::audio::read_audio(audio_path)?;
     let source = audio_path.display().to_string();
     let phones = match transcript {
         Some(t) => {
@@ -237,12 +249,50 @@ fn model_phones(
             for w in &tr.warnings {
                 log::warn!("{w}");
             }
-            recognize::align(model, &audio, &tr, &AlignOptions::default(), &source)?
+            recognize::align(model, audio, &tr, &AlignOptions::default(), &source)?
         }
-        None => recognize::recognize(model, &audio, &LoopOptions::default(), &source)?,
+        None => recognize::recognize(model, audio, &LoopOptions::default(), &source)?,
     };
     for w in &phones.warnings {
         log::warn!("{w}");
     }
     Ok(phones.to_alignment())
+}
+
+/// How much the phone loop's own vowel counts against the calibrated spectrum's mean weights
+/// when they disagree (see [`fuse_calibrated_vowels`]).
+const LOOP_VOWEL_PRIOR: f32 = 0.35;
+
+/// With a speaker calibration, each vowel the phone loop found takes the vowel that the
+/// calibrated spectral weights favour over its frames, the loop's own choice counting
+/// [`LOOP_VOWEL_PRIOR`] extra: the loop's timing and closures, the calibration's vowel identity
+/// where it is sure.
+fn fuse_calibrated_vowels(al: &mut Alignment, acoustic: &Track) {
+    const V: [&str; 5] = ["a", "i", "u", "e", "o"];
+    for seg in &mut al.segments {
+        let base = seg.phone.trim_end_matches(':');
+        let Some(own) = V.iter().position(|v| *v == base) else {
+            continue;
+        };
+        let long = seg.phone.ends_with(':');
+        let (a, b) = (acoustic.frame_at(seg.start), acoustic.frame_at(seg.end));
+        let frames =
+            &acoustic.weights[a.min(acoustic.weights.len())..b.min(acoustic.weights.len())];
+        if frames.is_empty() {
+            continue;
+        }
+        let mut score = [0f32; 5];
+        for f in frames {
+            for (s, w) in score.iter_mut().zip(f.iter()) {
+                *s += w / frames.len() as f32;
+            }
+        }
+        score[own] += LOOP_VOWEL_PRIOR;
+        let best = (0..5)
+            .max_by(|&x, &y| score[x].total_cmp(&score[y]))
+            .unwrap_or(own);
+        if best != own {
+            seg.phone = format!("{}{}", V[best], if long { ":" } else { "" });
+        }
+    }
 }

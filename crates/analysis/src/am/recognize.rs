@@ -29,6 +29,7 @@ pub fn features(model: &AcousticModel, audio: &Audio, vtln: bool) -> Result<Feat
         // Clipping is not a concern: the front end works on the float values.
         a.samples.iter_mut().for_each(|s| *s *= gain);
     }
+
     let warp = if vtln {
         super::vtln::estimate(model, &a.samples)?
     } else {
