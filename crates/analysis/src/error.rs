@@ -43,7 +43,10 @@ pub enum Error {
     },
     /// The transcript does not fit the audio (forced alignment failed or fits badly).
     #[error("{source_name}: {message}")]
-    Mismatch { source_name: String, message: String },
+    Mismatch {
+        source_name: String,
+        message: String,
+    },
     /// A parameter is out of range (fps, step, ceiling, …).
     #[error("invalid parameter: {0}")]
     Parameter(String),

@@ -52,8 +52,8 @@
 //! | [`track`] | the result: weights per animation frame |
 
 pub mod acoustic;
-pub mod am;
 pub mod align;
+pub mod am;
 pub mod audio;
 pub mod calibration;
 pub mod closure;

@@ -5,7 +5,10 @@
 //! acoustic track informing vowel openness. Keys are reduced when `max_error` is given.
 
 use crate::acoustic::{AcousticOptions, analyze_acoustic_file};
+use crate::align::Alignment;
 use crate::align::{Format, check_duration, read_alignment};
+use crate::am::model::AcousticModel;
+use crate::am::{aligner::AlignOptions, binhmm, kana, phoneloop::LoopOptions, recognize};
 use crate::calibration::Calibration;
 use crate::julius;
 use crate::keyframes::reduce;
@@ -14,6 +17,7 @@ use crate::timing::{TimingOptions, shift_track, track_from_alignment, unknown_ph
 use crate::track::{Track, TrackSource};
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// Options of [`analyze`].
 #[derive(Debug, Clone)]
@@ -44,6 +48,22 @@ pub struct AnalyzeOptions {
     /// default [`crate::timing::DEFAULT_LEAD_MS`]) and `timing.shift_ms` apply to tracks made
     /// without an alignment too, as a plain shift ([`shift_track`]).
     pub timing: TimingOptions,
+    /// What the audio says, in kana or romaji: aligned with the built-in acoustic model (instead
+    /// of `alignment`).
+    pub transcript: Option<TranscriptText>,
+    /// Without an alignment or transcript, find the phones with the acoustic model's phone loop
+    /// (speaker-independent; default on). Off: vowels from the spectrum against `calibration`
+    /// (or the built-in voice) and closures from the level, as the streaming analyser does.
+    pub phone_loop: bool,
+    /// An acoustic model of your own (Julius `.binhmm` or HTK MMF; `None`: the bundled one).
+    pub model: Option<Arc<AcousticModel>>,
+}
+
+/// A transcript and where it came from (a file name, or `--text`), for messages.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TranscriptText {
+    pub text: String,
+    pub source: String,
 }
 
 impl Default for AnalyzeOptions {
@@ -59,6 +79,9 @@ impl Default for AnalyzeOptions {
             julius_bias_ms: None,
             phone_map: None,
             timing: TimingOptions::default(),
+            transcript: None,
+            phone_loop: true,
+            model: None,
         }
     }
 }
@@ -107,9 +130,21 @@ pub fn analyze(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Track> {
             ..AcousticOptions::default()
         },
     )?;
-    let mut track = match &opts.alignment {
+    let duration = acoustic.duration_s;
+    let mut timing = opts.timing.clone();
+    timing.fps = opts.fps;
+    if let Some(map) = &opts.phone_map {
+        timing.phones = PhoneMap::with_overrides(map)?;
+    }
+    let al = match (&opts.alignment, &opts.transcript) {
+        (Some(path), _) => Some(alignment_file(audio_path, path, duration, &timing, opts)?),
+        (None, Some(t)) => Some(model_phones(audio_path, Some(t), opts)?),
+        (None, None) if opts.phone_loop => Some(model_phones(audio_path, None, opts)?),
+        (None, None) => None,
+    };
+    let mut track = match al {
         None => shift_track(&acoustic, opts.timing.shift_ms, opts.timing.lead_ms)?,
-        Some(path) => track_with_alignment(audio_path, path, &acoustic, opts)?,
+        Some(al) => track_from_alignment(&al, Some(&acoustic), duration, &timing)?,
     };
     if let Some(e) = opts.max_error {
         track.keys = Some(reduce(&track, e));
@@ -120,29 +155,25 @@ pub fn analyze(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Track> {
             .calibration_path
             .as_ref()
             .map(|p| p.display().to_string()),
-        alignment: opts.alignment.as_ref().map(|p| p.display().to_string()),
+        alignment: match (&opts.alignment, &opts.transcript) {
+            (Some(p), _) => Some(p.display().to_string()),
+            (None, Some(t)) => Some(format!("{} (aligned by kuchipaku)", t.source)),
+            (None, None) if opts.phone_loop => Some("phone loop (kuchipaku)".into()),
+            (None, None) => None,
+        },
     };
     Ok(track)
 }
 
-/// The alignment half of [`analyze`]: reads `alignment` (reader by content), repairs Julius's
-/// zero stripping if asked, warns about what it tolerated and runs the timing model with
-/// `acoustic` (the acoustic track of `audio_path` at `opts.fps`) informing vowel openness. No
-/// key reduction, no `source`.
-pub fn track_with_alignment(
+/// Reads an alignment file and applies the Julius repairs and checks (see [`analyze`]).
+fn alignment_file(
     audio_path: &Path,
-    alignment: &Path,
-    acoustic: &Track,
+    path: &Path,
+    duration: f64,
+    timing: &TimingOptions,
     opts: &AnalyzeOptions,
-) -> Result<Track> {
-    let path = alignment;
-    let duration = acoustic.duration_s;
+) -> Result<Alignment> {
     let mut al = read_alignment(path, opts.tier.as_deref())?;
-    let mut timing = opts.timing.clone();
-    timing.fps = opts.fps;
-    if let Some(map) = &opts.phone_map {
-        timing.phones = PhoneMap::with_overrides(map)?;
-    }
     let is_julius = al.format == Format::JuliusPalign
         || al.format == Format::Lab && julius::looks_like_kit(&al);
     if is_julius {
@@ -185,5 +216,33 @@ pub fn track_with_alignment(
     for w in &al.warnings {
         log::warn!("{w}");
     }
-    track_from_alignment(&al, Some(acoustic), duration, &timing)
+    Ok(al)
+}
+
+/// Phones from the acoustic model: the transcript aligned, or the phone loop without one.
+fn model_phones(
+    audio_path: &Path,
+    transcript: Option<&TranscriptText>,
+    opts: &AnalyzeOptions,
+) -> Result<Alignment> {
+    let model: &AcousticModel = match &opts.model {
+        Some(m) => m,
+        None => binhmm::bundled()?,
+    };
+    let audio = crate::audio::read_audio(audio_path)?;
+    let source = audio_path.display().to_string();
+    let phones = match transcript {
+        Some(t) => {
+            let tr = kana::parse(&t.text, &t.source)?;
+            for w in &tr.warnings {
+                log::warn!("{w}");
+            }
+            recognize::align(model, &audio, &tr, &AlignOptions::default(), &source)?
+        }
+        None => recognize::recognize(model, &audio, &LoopOptions::default(), &source)?,
+    };
+    for w in &phones.warnings {
+        log::warn!("{w}");
+    }
+    Ok(phones.to_alignment())
 }
