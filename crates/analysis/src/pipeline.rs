@@ -45,8 +45,9 @@ pub struct AnalyzeOptions {
     /// A per-character phone map laid over the built-in one.
     pub phone_map: Option<PathBuf>,
     /// The timing parameters (`fps` above takes precedence). `timing.lead_ms` (visual lead,
-    /// default [`crate::timing::DEFAULT_LEAD_MS`]) and `timing.shift_ms` apply to tracks made
-    /// without an alignment too, as a plain shift ([`shift_track`]).
+    /// default [`crate::timing::DEFAULT_LEAD_MS`]) and `timing.shift_ms` apply
+    /// to the acoustic track alone too (no alignment, transcript or phone loop), as a plain
+    /// shift ([`shift_track`]).
     pub timing: TimingOptions,
     /// What the audio says, in kana or romaji: aligned with the built-in acoustic model (instead
     /// of `alignment`).
@@ -131,11 +132,7 @@ pub fn analyze(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Track> {
         },
     )?;
     let duration = acoustic.duration_s;
-    let mut timing = opts.timing.clone();
-    timing.fps = opts.fps;
-    if let Some(map) = &opts.phone_map {
-        timing.phones = PhoneMap::with_overrides(map)?;
-    }
+    let timing = timing_options(opts)?;
     let al = match (&opts.alignment, &opts.transcript) {
         (Some(path), _) => Some(alignment_file(audio_path, path, duration, &timing, opts)?),
         (None, Some(t)) => Some(model_phones(audio_path, Some(t), opts)?),
@@ -163,6 +160,33 @@ pub fn analyze(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Track> {
         },
     };
     Ok(track)
+}
+
+/// The timing options of a run: `opts.timing` at `opts.fps`, with the character's phone map.
+fn timing_options(opts: &AnalyzeOptions) -> Result<TimingOptions> {
+    let mut timing = opts.timing.clone();
+    timing.fps = opts.fps;
+    if let Some(map) = &opts.phone_map {
+        timing.phones = PhoneMap::with_overrides(map)?;
+    }
+    Ok(timing)
+}
+
+/// The alignment-file half of [`analyze`] on an acoustic track already made: reads `alignment`
+/// (reader by content), repairs and checks it as [`analyze`] does, and runs the timing model
+/// with `acoustic` (the acoustic track of `audio_path` at `opts.fps`) informing vowel openness.
+/// No key reduction, no `source`. An evaluation can run several alignments and timing options
+/// over one acoustic analysis (`tests/corpus_eval.rs`).
+pub fn track_with_alignment(
+    audio_path: &Path,
+    alignment: &Path,
+    acoustic: &Track,
+    opts: &AnalyzeOptions,
+) -> Result<Track> {
+    let timing = timing_options(opts)?;
+    let duration = acoustic.duration_s;
+    let al = alignment_file(audio_path, alignment, duration, &timing, opts)?;
+    track_from_alignment(&al, Some(acoustic), duration, &timing)
 }
 
 /// Reads an alignment file and applies the Julius repairs and checks (see [`analyze`]).

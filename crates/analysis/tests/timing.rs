@@ -369,6 +369,8 @@ fn lead_and_shift_work_without_an_alignment() {
                     lead_ms,
                     ..TimingOptions::default()
                 },
+                // The acoustic track alone (no phones from the model's phone loop).
+                phone_loop: false,
                 ..AnalyzeOptions::default()
             },
         )
