@@ -1,6 +1,7 @@
 //! Command-line definitions: flags here are part of kuchipaku's stable interface (scripts and
 //! tests use them), so they only ever gain options.
 
+mod align;
 mod analyze;
 mod calibrate;
 mod error;
@@ -25,6 +26,7 @@ use clap::{Parser, Subcommand};
 (vowels a i u e o from formants, lip closures from audio or alignment files), composes them with \
 the artist's curves on a glTF face, and renders, exports or edits the result.",
     after_help = "Example:\n  kuchipaku analyze assets/sample/spk1_s01.wav --fps 30 -o line.json\n  \
+kuchipaku align line.wav line.txt -o line.lab\n  \
 kuchipaku render --face assets/face/ict_face_arkit.glb --track line.json --frame 12 -o f.png"
 )]
 pub struct Cli {
@@ -35,6 +37,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     Analyze(analyze::Args),
+    Align(align::Args),
     Calibrate(calibrate::Args),
     Formants(formants::Args),
     Render(render::Args),
@@ -48,6 +51,7 @@ pub enum Command {
 pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Analyze(a) => analyze::run(a),
+        Command::Align(a) => align::run(a),
         Command::Calibrate(a) => calibrate::run(a),
         Command::Formants(a) => formants::run(a),
         Command::Render(a) => render::run(a),

@@ -3,12 +3,14 @@
 use super::CliError;
 use indicatif::{ProgressBar, ProgressStyle};
 use kuchipaku::analysis::Track;
+use kuchipaku::analysis::am::{self, kana};
 use kuchipaku::analysis::calibration::Calibration;
-use kuchipaku::analysis::pipeline::{self, AnalyzeOptions};
+use kuchipaku::analysis::pipeline::{self, AnalyzeOptions, TranscriptText};
 use kuchipaku::output::write_atomic;
 use rayon::prelude::*;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// Audio file extensions picked up when a folder is given.
 const AUDIO_EXTENSIONS: [&str; 6] = ["wav", "wave", "flac", "mp3", "ogg", "oga"];
@@ -20,7 +22,13 @@ const ALIGNMENT_EXTENSIONS: [&str; 6] = ["lab", "TextGrid", "textgrid", "log", "
 #[command(after_help = "Examples:\n  \
 kuchipaku analyze assets/sample/spk1_s01.wav --fps 30 -o line.json\n  \
 kuchipaku analyze line.wav --calibration speaker.json --alignment line.lab --fps 100 -o line.csv\n  \
-kuchipaku analyze voices/ --alignment labels/ --calibration speaker.json -o tracks/")]
+kuchipaku analyze line.wav --text \"こんにちは sp げんきですか\" -o line.json\n  \
+kuchipaku analyze voices/ --transcript voices/ -o tracks/\n  \
+kuchipaku analyze voices/ --alignment labels/ --calibration speaker.json -o tracks/\n\n\
+Phones come from --alignment, else from --text / --transcript aligned with the built-in acoustic\n\
+model, else from the model's phone loop on the audio alone (--no-phone-loop: vowels from the\n\
+spectrum against --calibration or the built-in voice). A folder's X.txt transcripts are only used\n\
+when --transcript names their folder.")]
 pub struct Args {
     /// Audio files or folders of audio files.
     #[arg(required = true)]
@@ -35,6 +43,22 @@ pub struct Args {
     /// inputs, a folder holding `<audio name>.<ext>` for each.
     #[arg(long)]
     pub alignment: Option<PathBuf>,
+    /// What the audio says, in kana or romaji (kanji need a reading), aligned with the built-in
+    /// acoustic model instead of an alignment file (one audio file only).
+    #[arg(long, conflicts_with_all = ["alignment", "transcript"])]
+    pub text: Option<String>,
+    /// A transcript file (kana or romaji) aligned with the built-in acoustic model instead of an
+    /// alignment file; for several inputs, a folder holding `<audio name>.txt` for each.
+    #[arg(long, conflicts_with = "alignment")]
+    pub transcript: Option<PathBuf>,
+    /// An acoustic model of your own (Julius `.binhmm` or HTK MMF) for --text, --transcript and
+    /// the phone loop, instead of the built-in one.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Without an alignment or transcript, do not run the phone loop: vowels from the spectrum
+    /// against --calibration (or the built-in voice), closures from the level.
+    #[arg(long)]
+    pub no_phone_loop: bool,
     /// TextGrid tier to read phones from (default: `phones`, else the first interval tier).
     #[arg(long)]
     pub tier: Option<String>,
@@ -78,8 +102,28 @@ pub fn run(args: Args) -> Result<(), CliError> {
         .as_deref()
         .map(Calibration::load)
         .transpose()?;
+    let model = args
+        .model
+        .as_deref()
+        .map(|p| am::load(p).map(Arc::new))
+        .transpose()?;
     let inputs = collect_inputs(&args.audio)?;
     let batch = inputs.len() > 1 || args.audio.iter().any(|p| p.is_dir());
+    if batch {
+        if args.text.is_some() {
+            return Err(CliError::Usage(
+                "--text is for one audio file; for several, give --transcript FOLDER holding \
+                 <audio name>.txt for each"
+                    .into(),
+            ));
+        }
+        if let Some(t) = args.transcript.as_deref().filter(|t| !t.is_dir()) {
+            return Err(CliError::Usage(format!(
+                "{}: with several audio files, --transcript must be a folder",
+                t.display()
+            )));
+        }
+    }
     let options = |audio: &Path| -> Result<AnalyzeOptions, CliError> {
         let mut o = AnalyzeOptions {
             fps: args.fps,
@@ -91,6 +135,9 @@ pub fn run(args: Args) -> Result<(), CliError> {
             julius_fix: !args.no_julius_fix,
             julius_bias_ms: args.julius_bias_ms,
             phone_map: args.phone_map.clone(),
+            transcript: transcript_for(audio, args.text.as_deref(), args.transcript.as_deref())?,
+            phone_loop: !args.no_phone_loop,
+            model: model.clone(),
             ..AnalyzeOptions::default()
         };
         if let Some(l) = args.lead_ms {
@@ -157,7 +204,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
 }
 
 /// Expands folders into their audio files (sorted, not recursive).
-fn collect_inputs(paths: &[PathBuf]) -> Result<Vec<PathBuf>, CliError> {
+pub(super) fn collect_inputs(paths: &[PathBuf]) -> Result<Vec<PathBuf>, CliError> {
     let mut out = Vec::new();
     for p in paths {
         if p.is_dir() {
@@ -216,6 +263,45 @@ fn alignment_for(
                 audio.display()
             ))
         })
+}
+
+/// The transcript for one audio file: `--text`, the `--transcript` file, or `<stem>.txt` in a
+/// `--transcript` folder. Parsed here once so that a kanji or a typo fails before any analysis.
+fn transcript_for(
+    audio: &Path,
+    text: Option<&str>,
+    transcript: Option<&Path>,
+) -> Result<Option<TranscriptText>, CliError> {
+    let t = match (text, transcript) {
+        (Some(text), _) => TranscriptText {
+            text: text.to_owned(),
+            source: "--text".into(),
+        },
+        (None, Some(t)) => {
+            let file = if t.is_dir() {
+                let stem = audio.file_stem().unwrap_or_default().to_string_lossy();
+                let f = t.join(format!("{stem}.txt"));
+                if !f.is_file() {
+                    return Err(CliError::Usage(format!(
+                        "{}: no transcript for {} in this folder (looked for {stem}.txt)",
+                        t.display(),
+                        audio.display()
+                    )));
+                }
+                f
+            } else {
+                t.to_path_buf()
+            };
+            let text = std::fs::read_to_string(&file).map_err(CliError::io(&file))?;
+            TranscriptText {
+                text: text.trim_start_matches('\u{feff}').to_owned(),
+                source: file.display().to_string(),
+            }
+        }
+        (None, None) => return Ok(None),
+    };
+    kana::parse(&t.text, &t.source)?;
+    Ok(Some(t))
 }
 
 /// Writes a track as JSON or CSV by the output's extension.
