@@ -260,12 +260,15 @@ fn align_another_sentences_transcript_warns() {
         .arg(&out));
     let err = stderr(&o);
     assert!(!err.contains("panicked"), "{err}");
-    assert!(
-        err.lines().any(
-            |l| l.starts_with("kuchipaku: warning: ") && l.contains("not what this audio says")
-        ),
-        "{err}"
-    );
+    // The alignment is still written (the caller decides), with the phones that do not fit
+    // named one by one; the right transcript gives none (see above).
+    assert!(o.status.success(), "{err}");
+    assert!(out.is_file());
+    let misfits = err
+        .lines()
+        .filter(|l| l.starts_with("kuchipaku: warning: ") && l.contains("does not fit the audio"))
+        .count();
+    assert!(misfits >= 5, "{misfits} phones reported: {err}");
 }
 
 #[test]
