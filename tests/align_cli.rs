@@ -467,3 +467,46 @@ fn analyze_folder_uses_transcripts_only_when_asked() {
     assert_clean_failure(&o, &["--text"]);
     assert!(!dir.path().join("never").exists());
 }
+
+#[test]
+fn analyze_with_a_model_file_and_without_the_phone_loop() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let model = dir.path().join("mine.binhmm");
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/hmmdefs_monof_mix16_gid.binhmm"),
+        &model,
+    )
+    .expect("copy model");
+    let alignment_of = |out: &Path| -> serde_json::Value {
+        let track: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out).expect("track")).expect("json");
+        track["source"]["alignment"].clone()
+    };
+    let with_model = dir.path().join("m.json");
+    let o = run(bin()
+        .arg("analyze")
+        .arg(wav(ID))
+        .arg("--model")
+        .arg(&model)
+        .arg("--transcript")
+        .arg(txt(ID))
+        .arg("-o")
+        .arg(&with_model));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let source = alignment_of(&with_model);
+    assert!(
+        source
+            .as_str()
+            .is_some_and(|s| s.ends_with(&format!("{ID}.txt (aligned by kuchipaku)"))),
+        "{source}"
+    );
+    let spectral = dir.path().join("s.json");
+    let o = run(bin()
+        .arg("analyze")
+        .arg(wav(ID))
+        .arg("--no-phone-loop")
+        .arg("-o")
+        .arg(&spectral));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(alignment_of(&spectral).is_null(), "no phones used");
+}

@@ -165,6 +165,26 @@ pub fn analyze(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Track> {
     Ok(track)
 }
 
+/// The alignment half of [`analyze`]: reads `alignment` (reader by content), repairs Julius's
+/// zero stripping if asked, warns about what it tolerated and runs the timing model with
+/// `acoustic` (the acoustic track of `audio_path` at `opts.fps`) informing vowel openness. No
+/// key reduction, no `source`.
+pub fn track_with_alignment(
+    audio_path: &Path,
+    alignment: &Path,
+    acoustic: &Track,
+    opts: &AnalyzeOptions,
+) -> Result<Track> {
+    let mut timing = opts.timing.clone();
+    timing.fps = opts.fps;
+    if let Some(map) = &opts.phone_map {
+        timing.phones = PhoneMap::with_overrides(map)?;
+    }
+    let duration = acoustic.duration_s;
+    let al = alignment_file(audio_path, alignment, duration, &timing, opts)?;
+    track_from_alignment(&al, Some(acoustic), duration, &timing)
+}
+
 /// Reads an alignment file and applies the Julius repairs and checks (see [`analyze`]).
 fn alignment_file(
     audio_path: &Path,

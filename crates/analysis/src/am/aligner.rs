@@ -188,7 +188,7 @@ pub fn align_features(
         .iter()
         .flat_map(|w| &w.phones)
         .filter_map(|p| model.hmm(p))
-        .map(|h| min_frames(h))
+        .map(min_frames)
         .sum::<usize>()
         + 2;
     if t_len < min_frames {

@@ -109,7 +109,7 @@ pub fn viterbi(
     dim: usize,
     opts: SearchOptions,
 ) -> Option<Path> {
-    let t_len = if dim == 0 { 0 } else { frames.len() / dim };
+    let t_len = frames.len().checked_div(dim).unwrap_or(0);
     if t_len == 0 || net.nodes.is_empty() {
         return None;
     }

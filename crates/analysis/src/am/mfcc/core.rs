@@ -195,7 +195,7 @@ impl Analyzer {
         let mut lo_chan = vec![0usize; nv2 + 1];
         let mut lo_wt = vec![0.0f64; nv2 + 1];
         let mut chan = 1usize;
-        for k in 1..=nv2 {
+        for (k, lo) in lo_chan.iter_mut().enumerate().skip(1) {
             if k < klo || k > khi {
                 continue;
             }
@@ -203,7 +203,7 @@ impl Analyzer {
             while chan <= max_chan && cf[chan] < melk {
                 chan += 1;
             }
-            lo_chan[k] = chan - 1;
+            *lo = chan - 1;
         }
         for k in 1..=nv2 {
             if k < klo || k > khi {

@@ -249,7 +249,7 @@ fn silence_and_zeros_are_finite() {
         g.append(&s.finish());
         assert!(g.data.iter().all(|v| v.is_finite()));
     }
-    let bad = vec![f32::NAN, f32::INFINITY, 0.5, -0.5].repeat(200);
+    let bad = [f32::NAN, f32::INFINITY, 0.5, -0.5].repeat(200);
     assert!(fe.batch(&bad).data.iter().all(|v| v.is_finite()));
 }
 
