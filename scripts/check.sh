@@ -12,15 +12,21 @@ quick=0
 [ "${1:-}" = "--quick" ] && quick=1
 
 # --- system packages -------------------------------------------------------------------------
-# lavapipe (Vulkan on the CPU) for headless GPU tests, ALSA headers for audio output, Xvfb and the
-# X11 client libraries for the viewer smoke test, a C toolchain for linking.
-packages=(mesa-vulkan-drivers libvulkan1 libasound2-dev pkg-config xvfb xauth
-          libxkbcommon-x11-0 libx11-xcb1 libxcursor1 libxi6 libxrandr2 gcc libc6-dev)
+# lavapipe (Vulkan on the CPU) for headless GPU tests, the ALSA runtime library (the viewer loads
+# it at run time; one test plays a tone through ALSA's file device, no headers needed to build),
+# Xvfb and the X11 client libraries for the viewer smoke test, a C toolchain for linking
+# (binutils brings readelf), node and npm for the Khronos glTF validator.
+packages=(mesa-vulkan-drivers libvulkan1 libasound2 xvfb xauth
+          libxkbcommon-x11-0 libx11-xcb1 libxcursor1 libxi6 libxrandr2 gcc libc6-dev binutils)
 missing=()
 if command -v dpkg-query >/dev/null 2>&1; then
   for p in "${packages[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "ok installed" || missing+=("$p")
   done
+fi
+# node and npm may come from elsewhere than Debian (nodesource ships npm inside nodejs).
+if [ $quick -eq 0 ] && ! { command -v node >/dev/null 2>&1 && command -v npm >/dev/null 2>&1; }; then
+  missing+=(nodejs npm)
 fi
 if [ ${#missing[@]} -gt 0 ]; then
   echo "check: installing ${missing[*]}"
@@ -50,26 +56,43 @@ if [ $quick -eq 0 ]; then
   cargo clippy --workspace --all-targets --locked -- -D warnings
 fi
 
+# The Khronos glTF validator (npm package gltf-validator) checks kuchipaku's animation export
+# inside the one workspace test run below (crates/morph/tests/export.rs), so no second cargo
+# invocation rebuilds wgpu and friends with another feature set. Without it that test says it
+# skipped, and under CI=true it fails.
+if [ $quick -eq 0 ]; then
+  validator="$PWD/target/gltf-validator"
+  if [ ! -d "$validator/node_modules/gltf-validator" ]; then
+    mkdir -p "$validator"
+    npm install --prefix "$validator" --no-audit --no-fund --silent gltf-validator@2.0.0-dev.3.10 >/dev/null
+  fi
+  export KUCHIPAKU_GLTF_VALIDATOR="$validator"
+fi
+
 echo "check: cargo test"
 cargo test --workspace --locked
 
-# The Khronos glTF validator on kuchipaku's animation export (npm package gltf-validator).
+# Audio is loaded at run time: nothing in the build graph needs system headers (no alsa-sys,
+# no pkg-config probe) and the binary names no audio library, so it starts without one.
 if [ $quick -eq 0 ]; then
-  if command -v npm >/dev/null 2>&1 && command -v node >/dev/null 2>&1; then
-    validator="$PWD/target/gltf-validator"
-    if [ ! -d "$validator/node_modules/gltf-validator" ]; then
-      mkdir -p "$validator"
-      npm install --prefix "$validator" --no-audit --no-fund --silent gltf-validator@2.0.0-dev.3.10 >/dev/null
-    fi
-    echo "check: gltf-validator on exported animations"
-    KUCHIPAKU_GLTF_VALIDATOR="$validator" \
-      cargo test -q -p kuchipaku-morph --locked --test export -- --ignored exports_pass_the_khronos_validator
-  elif [ "${CI:-}" = "true" ]; then
-    echo "check: node and npm are needed in CI for the glTF validator" >&2
+  echo "check: no audio library at build or link time"
+  # Normal and build edges: a -sys crate probing headers shows as pkg-config/bindgen/cmake.
+  graph=$(cargo tree -e normal,build --workspace --locked --prefix none | sort -u)
+  bad='^(alsa-sys|alsa|cpal|rodio|libpulse-sys|libpulse-binding|jack-sys|pkg-config|system-deps|bindgen|cmake) '
+  if grep -qE "$bad" <<<"$graph"; then
+    echo "check: the dependency graph needs system headers at build time:" >&2
+    grep -E "$bad" <<<"$graph" >&2
     exit 1
-  else
-    echo "check: skipping the glTF validator (install node and npm to run it)"
   fi
+  cargo build --release --locked --bin kuchipaku
+  bin="${CARGO_TARGET_DIR:-target}/release/kuchipaku"
+  needed=$(readelf -d "$bin" | grep NEEDED || true)
+  if grep -qiE 'asound|pulse|jack|pipewire' <<<"$needed"; then
+    echo "check: $bin links an audio library:" >&2
+    echo "$needed" >&2
+    exit 1
+  fi
+  echo "check: $bin needs only: $(sed -nE 's/.*\[(.*)\]/\1/p' <<<"$needed" | tr '\n' ' ')"
 fi
 
 if [ $quick -eq 0 ] && [ -x scripts/viewer-smoke.sh ]; then

@@ -30,6 +30,52 @@ kuchipaku render --face assets/face/ict_face_arkit.glb --track line.json --frame
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
+    /// More messages on stderr: -v for progress notes, -vv for debugging detail. Warnings are
+    /// always shown; `RUST_LOG` (e.g. `RUST_LOG=kuchipaku_analysis=debug`) overrides this.
+    #[arg(short = 'v', long = "verbose", action = clap::ArgAction::Count, global = true)]
+    pub verbose: u8,
+}
+
+/// Sends the crates' `log` messages to stderr: warnings and errors by default, more with `-v`
+/// (info) and `-vv` (debug), or whatever `RUST_LOG` says when it is set. Each message is one
+/// line, `kuchipaku: warning: …`.
+pub fn init_logger(verbose: u8) {
+    let level = match verbose {
+        0 => log::LevelFilter::Warn,
+        1 => log::LevelFilter::Info,
+        2 => log::LevelFilter::Debug,
+        _ => log::LevelFilter::Trace,
+    };
+    let mut b = env_logger::Builder::new();
+    // wgpu and naga warn about the environment (a debug build asks for Vulkan validation layers
+    // that are not installed, extensions a driver lacks), not about the user's files: only their
+    // errors show unless -vv or RUST_LOG asks for more.
+    let gpu = if verbose >= 2 {
+        level
+    } else {
+        log::LevelFilter::Error
+    };
+    b.filter_level(level)
+        .filter_module("wgpu", gpu)
+        .filter_module("wgpu_core", gpu)
+        .filter_module("wgpu_hal", gpu)
+        .filter_module("naga", gpu)
+        .format(|f, r| {
+            use std::io::Write;
+            let level = match r.level() {
+                log::Level::Error => "error",
+                log::Level::Warn => "warning",
+                log::Level::Info => "note",
+                log::Level::Debug => "debug",
+                log::Level::Trace => "trace",
+            };
+            writeln!(f, "kuchipaku: {level}: {}", r.args())
+        });
+    if let Ok(spec) = std::env::var("RUST_LOG") {
+        b.parse_filters(&spec);
+    }
+    // Only fails when a logger is already installed (never here).
+    let _ = b.try_init();
 }
 
 #[derive(Debug, Subcommand)]

@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     let args = cli::Cli::parse();
+    cli::init_logger(args.verbose);
     match cli::run(args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

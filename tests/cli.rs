@@ -325,3 +325,54 @@ fn hound_empty(path: &Path, (channels, rate, bits): (u16, u32, u16)) {
     b.extend_from_slice(&0u32.to_le_bytes());
     std::fs::write(path, b).expect("write wav");
 }
+
+#[test]
+fn analyze_warns_about_an_unknown_phone_by_name() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let lab = dir.path().join("odd.lab");
+    let truth = std::fs::read_to_string(sample("spk1_s01.truth.lab")).expect("lab");
+    // The second segment (`m`) becomes a phone no table knows.
+    let odd: Vec<String> = truth
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            if i == 1 {
+                l.replace(" m", " qx9")
+            } else {
+                l.to_owned()
+            }
+        })
+        .collect();
+    std::fs::write(&lab, odd.join("\n") + "\n").expect("write lab");
+    let out = dir.path().join("x.json");
+    let o = run(bin()
+        .arg("analyze")
+        .arg(sample("spk1_s01.wav"))
+        .arg("--alignment")
+        .arg(&lab)
+        .arg("-o")
+        .arg(&out));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    let line = err
+        .lines()
+        .find(|l| l.contains("`qx9`"))
+        .unwrap_or_else(|| panic!("no warning names the phone: {err:?}"));
+    assert!(line.starts_with("kuchipaku: warning: "), "{line}");
+    assert!(
+        line.contains("odd.lab:2"),
+        "names the file and line: {line}"
+    );
+    assert!(out.is_file());
+    // RUST_LOG=error silences warnings; the default shows them.
+    let o = run(bin()
+        .env("RUST_LOG", "error")
+        .arg("analyze")
+        .arg(sample("spk1_s01.wav"))
+        .arg("--alignment")
+        .arg(&lab)
+        .arg("-o")
+        .arg(&out));
+    assert!(o.status.success());
+    assert!(!stderr(&o).contains("qx9"), "{}", stderr(&o));
+}

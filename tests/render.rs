@@ -161,3 +161,121 @@ fn a_range_renders_to_a_folder_or_a_contact_sheet() {
         "3 frames in rows of 2"
     );
 }
+
+/// A project whose only edit is control point 0 lifted by 3 % of the face's size (ΔM as a
+/// control offset, as the viewer keys it).
+fn tweak_project(dir: &Path) -> (PathBuf, f32) {
+    let face =
+        kuchipaku::morph::Face::load(&assets().join("face/ict_face_arkit.glb")).expect("face");
+    let lift = face.bounds.extent() * 0.03;
+    let zero = serde_json::json!({"keys": [], "default": 0.0});
+    let project = serde_json::json!({
+        "format": "kuchipaku-project",
+        "version": 1,
+        "scene": {
+            "gamma": {"keys": [], "default": 1.0},
+            "control_tweaks": {"0": [zero, {"keys": [], "default": lift}, zero]},
+        },
+    });
+    let path = dir.join("tweak.kuchipaku.json");
+    std::fs::write(&path, project.to_string()).expect("write project");
+    (path, lift)
+}
+
+#[test]
+fn render_project_applies_control_point_tweaks_quietly() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let t = track(dir.path());
+    let (project, _) = tweak_project(dir.path());
+    let plain = render(dir.path(), &t, 23, false);
+    for cpu in [false, true] {
+        let png = dir.path().join(format!("tweaked_{cpu}.png"));
+        let mut cmd = bin();
+        cmd.args(["render", "--face"])
+            .arg(assets().join("face/ict_face_arkit.glb"))
+            .arg("--track")
+            .arg(&t)
+            .arg("--project")
+            .arg(&project)
+            .args(["--frame", "23", "--size", "256x256", "-o"])
+            .arg(&png);
+        if cpu {
+            cmd.arg("--cpu");
+        }
+        let o = ok(cmd.env_remove("XDG_RUNTIME_DIR").output().expect("runs"));
+        // Headless runs print no scary noise: no "XDG_RUNTIME_DIR is invalid" from a Wayland
+        // probe, no warnings or errors (Mesa's own lavapipe notice may remain).
+        let err = String::from_utf8_lossy(&o.stderr).to_lowercase();
+        assert!(
+            !err.contains("xdg_runtime_dir") && !err.contains("kuchipaku:") && !err.contains("error"),
+            "cpu {cpu}: {err}"
+        );
+        let tweaked = image::open(&png).expect("a PNG").to_rgb8();
+        let (_, y0, _, _, n) = diff_box(&plain, &tweaked, 24);
+        assert!(n > 10, "the tweak moves the lips (cpu {cpu}: {n} pixels)");
+        assert!(y0 > 256 / 3, "only around the mouth (y0 = {y0})");
+    }
+}
+
+#[test]
+fn export_project_carries_control_point_tweaks_as_a_morph_target() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let t = track(dir.path());
+    let (project, lift) = tweak_project(dir.path());
+    let out = dir.path().join("tweaked.glb");
+    ok(bin()
+        .args(["export", "--face"])
+        .arg(assets().join("face/ict_face_arkit.glb"))
+        .arg("--track")
+        .arg(&t)
+        .arg("--project")
+        .arg(&project)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .expect("runs"));
+    let face =
+        kuchipaku::morph::Face::load(&assets().join("face/ict_face_arkit.glb")).expect("face");
+    let exported = kuchipaku::morph::Face::load(&out).expect("the export reads back");
+    assert_eq!(exported.targets.len(), face.targets.len() + 1);
+    let k = exported
+        .target_index("kuchipaku_control_0_y")
+        .expect("a target for point 0's y offset");
+    let target = &exported.targets[k];
+    assert!(!target.deltas.is_empty());
+    // Every delta is along y, at most the lift, and the largest is the point's own vertex.
+    let top = target
+        .deltas
+        .positions
+        .iter()
+        .map(|d| {
+            assert!(d[0] == 0.0 && d[2] == 0.0, "{d:?}");
+            d[1]
+        })
+        .fold(0.0f32, f32::max);
+    assert!(top > 0.5 * lift && top <= lift * 1.0001, "{top} vs {lift}");
+    // The animation drives it at weight 1 in every frame (every frame: --project ignores keys).
+    let bytes = std::fs::read(&out).expect("glb");
+    let json_len = u32::from_le_bytes(bytes[12..16].try_into().expect("4 bytes")) as usize;
+    let json: serde_json::Value = serde_json::from_slice(&bytes[20..20 + json_len]).expect("json");
+    let track: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&t).expect("track")).expect("json");
+    let frames = track["weights"].as_array().expect("weights").len();
+    let sampler = &json["animations"][0]["samplers"][0];
+    let input = &json["accessors"][sampler["input"].as_u64().expect("input") as usize];
+    let output = &json["accessors"][sampler["output"].as_u64().expect("output") as usize];
+    assert_eq!(input["count"].as_u64(), Some(frames as u64));
+    assert_eq!(
+        output["count"].as_u64(),
+        Some((frames * exported.targets.len()) as u64)
+    );
+    let view = &json["bufferViews"][output["bufferView"].as_u64().expect("view") as usize];
+    let start =
+        20 + json_len.div_ceil(4) * 4 + 8 + view["byteOffset"].as_u64().unwrap_or(0) as usize;
+    let weight = |f: usize| {
+        let at = start + (f * exported.targets.len() + k) * 4;
+        f32::from_le_bytes(bytes[at..at + 4].try_into().expect("4 bytes"))
+    };
+    assert_eq!(weight(0), 1.0);
+    assert_eq!(weight(frames - 1), 1.0);
+}

@@ -3,7 +3,7 @@
 
 use super::CliError;
 use kuchipaku::analysis::Track;
-use kuchipaku::morph::{Character, Face, Scene, compose};
+use kuchipaku::morph::{Character, ControlRig, Face, Scene, compose};
 use std::path::{Path, PathBuf};
 
 /// Face, mapping, track and scene, loaded and checked against each other.
@@ -12,6 +12,8 @@ pub struct Posed {
     pub character: Character,
     pub track: Track,
     pub scene: Scene,
+    /// The viewer's mouth rig, when the scene moves control points (ΔM as control offsets).
+    pub rig: Option<ControlRig>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -51,11 +53,43 @@ impl FaceArgs {
             Some(p) => kuchipaku::viewer::project::Project::load(p)?.scene,
             None => Scene::default(),
         };
+        // The same rig the viewer builds for this face and mapping, so the point indices the
+        // project keys mean the same vertices.
+        let rig = if scene.control_tweaks.is_empty() {
+            None
+        } else {
+            Some(ControlRig::for_mouth(&face, &character).map_err(|e| {
+                CliError::Usage(format!(
+                    "{}: the project moves control points, but {}: {e}",
+                    self.project
+                        .as_deref()
+                        .unwrap_or(Path::new("project"))
+                        .display(),
+                    self.face.display()
+                ))
+            })?)
+        };
+        if let Some(r) = &rig
+            && let Some(bad) = scene
+                .control_tweaks
+                .keys()
+                .find(|&&j| j as usize >= r.points.len())
+        {
+            log::warn!(
+                "{}: control point {bad} does not exist on this face ({} points): ignored",
+                self.project
+                    .as_deref()
+                    .unwrap_or(Path::new("project"))
+                    .display(),
+                r.points.len()
+            );
+        }
         Ok(Posed {
             face,
             character,
             track,
             scene,
+            rig,
         })
     }
 }
@@ -70,6 +104,14 @@ impl Posed {
             .filter_map(|name| self.face.target_index(name))
             .collect();
         self.face.target_bounds(&targets, 0.2)
+    }
+
+    /// Control-point offsets ΔM_j at track frame `n` (empty without a rig).
+    pub fn control_offsets(&self, n: usize) -> Vec<[f32; 3]> {
+        self.rig
+            .as_ref()
+            .map(|r| r.offsets_at(&self.scene, self.track.time(n)))
+            .unwrap_or_default()
     }
 
     /// Morph-target weights for track frame `n`.

@@ -3,7 +3,7 @@
 use super::CliError;
 use super::face::FaceArgs;
 use kuchipaku::morph::Camera;
-use kuchipaku::morph::render::{RenderOptions, render_frames};
+use kuchipaku::morph::render::{ControlFrames, RenderOptions, render_frames_controlled};
 use kuchipaku::output::write_atomic;
 use std::path::PathBuf;
 
@@ -81,7 +81,16 @@ pub fn run(args: Args) -> Result<(), CliError> {
         zoom: args.zoom,
         camera,
     };
-    let images = render_frames(&posed.face, &weights, &opts)?;
+    let offsets: Vec<Vec<[f32; 3]>> = match &posed.rig {
+        Some(_) => frames.iter().map(|&n| posed.control_offsets(n)).collect(),
+        None => Vec::new(),
+    };
+    let control = posed.rig.as_ref().map(|rig| ControlFrames {
+        rig,
+        offsets: &offsets,
+    });
+    let ctx = kuchipaku::morph::Context::headless()?;
+    let images = render_frames_controlled(&ctx, &posed.face, &weights, control, &opts)?;
     if args.frame.is_some() {
         let img = &images[0];
         return save_png(img, &args.output);

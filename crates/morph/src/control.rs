@@ -9,6 +9,7 @@
 //! smooth, zero at the edge of each handle's reach, never more than a partition of unity.
 
 use crate::blend::BlendedMesh;
+use crate::character::Character;
 use crate::error::{Error, Result};
 use crate::face::Face;
 use crate::gpu::{GpuBlender, dispatch_size};
@@ -30,6 +31,17 @@ pub struct ControlPoint {
 /// A vertex is in a target's region when the target moves it by at least this fraction of its
 /// largest delta (lower values pull in the whole jaw and neck of a face for `jawOpen`).
 pub const REGION_FRACTION: f32 = 0.3;
+
+/// How many handles [`ControlRig::for_mouth`] puts on the lips, and how far each reaches (× the
+/// mean spacing between neighbouring points). Twelve cover both lips and the corners of an
+/// ARKit face without crowding; a reach a bit over one spacing makes neighbours blend smoothly.
+pub const MOUTH_POINT_COUNT: usize = 12;
+pub const MOUTH_POINT_REACH: f32 = 1.2;
+
+/// A vertex is a candidate mouth handle when a lip target moves it by at least this fraction of
+/// the target's largest delta: tighter than [`REGION_FRACTION`], which reaches the cheeks and
+/// the neck for smile and stretch shapes.
+const LIP_FRACTION: f32 = 0.6;
 
 /// Control points and the per-vertex weights that bind the mesh to them.
 #[derive(Debug, Clone)]
@@ -161,6 +173,39 @@ impl ControlRig {
         }
     }
 
+    /// The rig the viewer edits and every output applies: [`MOUTH_POINT_COUNT`] handles spread
+    /// by farthest-point sampling over the lips (the targets of `character`'s mouth shapes,
+    /// less any whose region is far larger than the typical one's, such as a jaw opener), each
+    /// reaching [`MOUTH_POINT_REACH`] × their mean spacing. The same face and mapping always
+    /// give the same points, so the point indices saved in a project stay valid.
+    pub fn for_mouth(face: &Face, character: &Character) -> Result<Self> {
+        let targets: Vec<usize> = character
+            .mouth_targets()
+            .into_iter()
+            .filter_map(|n| face.target_index(n))
+            .collect();
+        if targets.is_empty() {
+            return Err(Error::Input(
+                "the mapping names no mouth targets of this face".into(),
+            ));
+        }
+        let targets = lip_targets(face, targets);
+        lip_rig(face, &targets)
+    }
+
+    /// Vertices point `j` moves and by what share of its offset (`φ_vj`), ascending by vertex.
+    pub fn point_influence(&self, j: usize) -> Vec<(u32, f32)> {
+        let mut out = Vec::new();
+        for (i, &v) in self.vertex_ids.iter().enumerate() {
+            for &(p, w) in &self.influences[self.starts[i] as usize..self.starts[i + 1] as usize] {
+                if p as usize == j && w != 0.0 {
+                    out.push((v, w));
+                }
+            }
+        }
+        out
+    }
+
     /// Number of vertices the points move.
     pub fn influenced_vertices(&self) -> usize {
         self.vertex_ids.len()
@@ -232,6 +277,99 @@ impl ControlRig {
         }
         Ok(())
     }
+}
+
+/// See [`ControlRig::for_mouth`].
+fn lip_targets(face: &Face, targets: Vec<usize>) -> Vec<usize> {
+    let region = |k: usize| {
+        let t = &face.targets[k];
+        let thresh = t.max_abs_position * REGION_FRACTION;
+        t.deltas
+            .positions
+            .iter()
+            .filter(|d| d.iter().any(|c| c.abs() > thresh))
+            .count()
+    };
+    let sizes: Vec<(usize, usize)> = targets.iter().map(|&k| (k, region(k))).collect();
+    let mut sorted: Vec<usize> = sizes.iter().map(|s| s.1).filter(|&n| n > 0).collect();
+    sorted.sort_unstable();
+    let Some(&median) = sorted.get(sorted.len() / 2) else {
+        return targets;
+    };
+    let lips: Vec<usize> = sizes
+        .iter()
+        .filter(|(_, n)| *n > 0 && *n <= median * 3)
+        .map(|s| s.0)
+        .collect();
+    if lips.is_empty() { targets } else { lips }
+}
+
+/// See [`ControlRig::for_mouth`].
+fn lip_rig(face: &Face, targets: &[usize]) -> Result<ControlRig> {
+    let base = face.base_positions();
+    let mut moved: Vec<u32> = targets
+        .iter()
+        .flat_map(|&k| {
+            let t = &face.targets[k];
+            let thresh = t.max_abs_position * LIP_FRACTION;
+            t.deltas
+                .vertices
+                .iter()
+                .zip(&t.deltas.positions)
+                .filter(move |(_, d)| d.iter().any(|c| c.abs() > thresh))
+                .map(|(&v, _)| v)
+        })
+        .collect();
+    moved.sort_unstable();
+    moved.dedup();
+    let pos = |v: u32| glam::Vec3::from(base[v as usize]);
+    let centre = moved.iter().map(|&v| pos(v)).sum::<glam::Vec3>() / moved.len().max(1) as f32;
+    let Some(first) = moved
+        .iter()
+        .copied()
+        .min_by(|&a, &b| pos(a).distance(centre).total_cmp(&pos(b).distance(centre)))
+    else {
+        return Err(Error::Input("the mouth targets move no vertices".into()));
+    };
+    let mut chosen = vec![first];
+    let mut nearest: Vec<f32> = moved.iter().map(|&v| pos(v).distance(pos(first))).collect();
+    while chosen.len() < MOUTH_POINT_COUNT.min(moved.len()) {
+        let Some((i, _)) = nearest.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)) else {
+            break;
+        };
+        let v = moved[i];
+        chosen.push(v);
+        for (n, &m) in nearest.iter_mut().zip(&moved) {
+            *n = n.min(pos(m).distance(pos(v)));
+        }
+    }
+    let spacing = if chosen.len() > 1 {
+        chosen
+            .iter()
+            .map(|&a| {
+                chosen
+                    .iter()
+                    .filter(|&&b| b != a)
+                    .map(|&b| pos(a).distance(pos(b)))
+                    .fold(f32::INFINITY, f32::min)
+            })
+            .sum::<f32>()
+            / chosen.len() as f32
+    } else {
+        face.bounds.extent() * 0.05
+    };
+    let points = chosen
+        .iter()
+        .map(|&v| ControlPoint {
+            vertex: v,
+            rest: base[v as usize],
+        })
+        .collect();
+    Ok(ControlRig::with_points(
+        face,
+        points,
+        (spacing * MOUTH_POINT_REACH).max(1e-6),
+    ))
 }
 
 #[repr(C)]

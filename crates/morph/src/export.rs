@@ -5,10 +5,22 @@
 //! chunk, or a base64 `data:` URI for `.gltf`), external images are embedded, existing
 //! animations are replaced. Key frame `n` is placed at the centre of its frame,
 //! `(n + 0.5) / fps` seconds, matching the track's time convention.
+//!
+//! **Control points** ([`write_animated_gltf_controlled`]): glTF has no deformation of its own
+//! for them, but theirs is linear in the offsets (`Σ_j φ_vj·ΔM_j`), so each axis of each point
+//! whose offset is ever non-zero becomes one more morph target, `kuchipaku_control_<j>_<x|y|z>`:
+//! a sparse POSITION delta `φ_vj·s` along that axis (s = the largest |offset| of that axis over
+//! the frames), animated with the weight `ΔM_j(t)/s` in [-1, 1] in the same channel as the
+//! others. Any glTF player then shows the tweaks exactly at the sampled frames, linearly
+//! between them. Normals are not changed (the viewer leaves them as blended too), and the
+//! point indices, reach and curves themselves stay in the project file: the glTF carries
+//! their effect, not the rig.
 
+use crate::control::ControlRig;
 use crate::document::Document;
 use crate::error::{Error, Result};
 use crate::face::Face;
+use crate::render::ControlFrames;
 use serde_json::{Value, json};
 use std::io::Write;
 use std::path::Path;
@@ -20,6 +32,62 @@ pub fn write_animated_gltf(
     fps: f64,
     frame_weights: &[Vec<f32>],
     keys: Option<&[u32]>,
+) -> Result<()> {
+    write_animated_gltf_controlled(face_path, out, fps, frame_weights, keys, None)
+}
+
+/// One added morph target per animated control axis (see the module docs).
+struct ControlTarget {
+    name: String,
+    /// Global vertex, delta.
+    deltas: Vec<(u32, [f32; 3])>,
+    /// Weight per frame.
+    weights: Vec<f32>,
+}
+
+fn control_targets(rig: &ControlRig, offsets: &[Vec<[f32; 3]>]) -> Vec<ControlTarget> {
+    let mut out = Vec::new();
+    for j in 0..rig.points.len() {
+        let mut influence = None;
+        for (c, axis) in ["x", "y", "z"].iter().enumerate() {
+            let scale = offsets
+                .iter()
+                .map(|o| o.get(j).map_or(0.0, |v| v[c].abs()))
+                .fold(0.0f32, f32::max);
+            if !(scale > 0.0 && scale.is_finite()) {
+                continue;
+            }
+            let infl = influence.get_or_insert_with(|| rig.point_influence(j));
+            let deltas = infl
+                .iter()
+                .map(|&(v, w)| {
+                    let mut d = [0.0f32; 3];
+                    d[c] = w * scale;
+                    (v, d)
+                })
+                .collect();
+            out.push(ControlTarget {
+                name: format!("kuchipaku_control_{j}_{axis}"),
+                deltas,
+                weights: offsets
+                    .iter()
+                    .map(|o| o.get(j).map_or(0.0, |v| v[c] / scale))
+                    .collect(),
+            });
+        }
+    }
+    out
+}
+
+/// [`write_animated_gltf`] with control-point offsets per frame (`control.offsets[f]` for
+/// `frame_weights[f]`) exported as morph targets of their own (see the module docs).
+pub fn write_animated_gltf_controlled(
+    face_path: &Path,
+    out: &Path,
+    fps: f64,
+    frame_weights: &[Vec<f32>],
+    keys: Option<&[u32]>,
+    control: Option<ControlFrames<'_>>,
 ) -> Result<()> {
     let doc = Document::load(face_path)?;
     let face = Face::from_document(&doc)?;
@@ -38,6 +106,28 @@ pub fn write_animated_gltf(
     for w in frame_weights {
         face.check_weights(w)?;
     }
+    let extra = match control {
+        Some(c) => {
+            if c.offsets.len() != frame_weights.len() {
+                return Err(Error::Input(format!(
+                    "{} frames of control offsets for {} frames",
+                    c.offsets.len(),
+                    frame_weights.len()
+                )));
+            }
+            if c.rig
+                .points
+                .first()
+                .is_some_and(|p| p.vertex as usize >= face.vertex_count())
+            {
+                return Err(Error::Input(
+                    "the control rig belongs to another face".into(),
+                ));
+            }
+            control_targets(c.rig, c.offsets)
+        }
+        None => Vec::new(),
+    };
     let frames: Vec<u32> = match keys {
         Some(k) => {
             let mut k = k.to_vec();
@@ -135,7 +225,11 @@ pub fn write_animated_gltf(
         }
     }
 
-    let n_targets = face.targets.len();
+    if !extra.is_empty() {
+        add_control_targets(&mut json, &mut bin, &mut views, &face, &extra, face_path)?;
+    }
+
+    let n_targets = face.targets.len() + extra.len();
     let times: Vec<f32> = frames
         .iter()
         .map(|&f| ((f64::from(f) + 0.5) / fps) as f32)
@@ -148,6 +242,9 @@ pub fn write_animated_gltf(
     for &f in &frames {
         for w in &frame_weights[f as usize] {
             bin.extend_from_slice(&w.to_le_bytes());
+        }
+        for t in &extra {
+            bin.extend_from_slice(&t.weights[f as usize].to_le_bytes());
         }
     }
     pad(&mut bin, 0);
@@ -182,6 +279,120 @@ pub fn write_animated_gltf(
     let text = serde_json::to_vec(&json).map_err(|e| Error::Input(format!("JSON: {e}")))?;
     let bytes = if glb { glb_bytes(text, bin) } else { text };
     write_atomic(out, &bytes)
+}
+
+/// Appends the control targets to every primitive of the face's mesh as sparse POSITION
+/// accessors (zeros but for the vertices a point moves), with their names and default weights.
+fn add_control_targets(
+    json: &mut Value,
+    bin: &mut Vec<u8>,
+    views: &mut Vec<Value>,
+    face: &Face,
+    extra: &[ControlTarget],
+    face_path: &Path,
+) -> Result<()> {
+    let bad = || Error::invalid(face_path, "the morphed mesh's JSON is not as read");
+    let mut new_accessors = Vec::new();
+    let mut per_primitive: Vec<Vec<usize>> = vec![Vec::new(); face.primitives.len()];
+    let base_index = json
+        .get("accessors")
+        .and_then(Value::as_array)
+        .map_or(0, Vec::len);
+    for (pi, prim) in face.primitives.iter().enumerate() {
+        let first = prim.first_vertex;
+        let n = prim.positions.len() as u32;
+        for t in extra {
+            let local: Vec<(u32, [f32; 3])> = t
+                .deltas
+                .iter()
+                .filter(|(v, _)| (first..first + n).contains(v))
+                .map(|&(v, d)| (v - first, d))
+                .collect();
+            let mut acc = json!({"componentType": 5126, "count": n, "type": "VEC3"});
+            // The zeros of the vertices not listed count for min and max too.
+            let zero = if local.len() < n as usize {
+                0.0
+            } else {
+                f32::INFINITY
+            };
+            let (mut lo, mut hi) = ([zero; 3], [-zero; 3]);
+            if !local.is_empty() {
+                let iv = views.len();
+                views.push(
+                    json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": local.len() * 4}),
+                );
+                for (v, _) in &local {
+                    bin.extend_from_slice(&v.to_le_bytes());
+                }
+                pad(bin, 0);
+                views.push(
+                    json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": local.len() * 12}),
+                );
+                for (_, d) in &local {
+                    for c in 0..3 {
+                        bin.extend_from_slice(&d[c].to_le_bytes());
+                        lo[c] = lo[c].min(d[c]);
+                        hi[c] = hi[c].max(d[c]);
+                    }
+                }
+                acc["sparse"] = json!({
+                    "count": local.len(),
+                    "indices": {"bufferView": iv, "componentType": 5125},
+                    "values": {"bufferView": iv + 1},
+                });
+            }
+            acc["min"] = json!(lo);
+            acc["max"] = json!(hi);
+            per_primitive[pi].push(base_index + new_accessors.len());
+            new_accessors.push(acc);
+        }
+    }
+    let accessors = json
+        .as_object_mut()
+        .map(|o| o.entry("accessors").or_insert_with(|| json!([])))
+        .and_then(Value::as_array_mut)
+        .ok_or_else(|| Error::invalid(face_path, "accessors is not an array"))?;
+    accessors.extend(new_accessors);
+
+    let mesh = json
+        .get_mut("meshes")
+        .and_then(|m| m.get_mut(face.mesh_index))
+        .ok_or_else(bad)?;
+    let prims = mesh
+        .get_mut("primitives")
+        .and_then(Value::as_array_mut)
+        .ok_or_else(bad)?;
+    if prims.len() != per_primitive.len() {
+        return Err(bad());
+    }
+    for (p, ids) in prims.iter_mut().zip(&per_primitive) {
+        let targets = p
+            .get_mut("targets")
+            .and_then(Value::as_array_mut)
+            .ok_or_else(bad)?;
+        targets.extend(ids.iter().map(|&a| json!({"POSITION": a})));
+    }
+    let zeros = || extra.iter().map(|_| json!(0.0));
+    if let Some(w) = mesh.get_mut("weights").and_then(Value::as_array_mut) {
+        w.extend(zeros());
+    }
+    if let Some(names) = mesh
+        .get_mut("extras")
+        .and_then(|e| e.get_mut("targetNames"))
+        .and_then(Value::as_array_mut)
+    {
+        names.extend(extra.iter().map(|t| json!(t.name)));
+    }
+    if let Some(nodes) = json.get_mut("nodes").and_then(Value::as_array_mut) {
+        for node in nodes {
+            if node.get("mesh").and_then(Value::as_u64) == Some(face.mesh_index as u64)
+                && let Some(w) = node.get_mut("weights").and_then(Value::as_array_mut)
+            {
+                w.extend(zeros());
+            }
+        }
+    }
+    Ok(())
 }
 
 fn pad(v: &mut Vec<u8>, byte: u8) {

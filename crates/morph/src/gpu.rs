@@ -18,17 +18,27 @@ pub struct Context {
 impl Context {
     /// Opens a device without a window. Backends come from `WGPU_BACKEND` (e.g. `vulkan`), by
     /// default Vulkan and GL; with no adapter the error says how to install lavapipe.
+    ///
+    /// Without `WGPU_BACKEND`, Vulkan is tried first and GL only when Vulkan has no adapter:
+    /// starting wgpu's GL backend probes for a Wayland display, and on a headless machine
+    /// libwayland prints `error: XDG_RUNTIME_DIR is invalid or not set` for it.
     pub fn headless() -> Result<Self> {
-        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
-        desc.backends =
-            wgpu::Backends::from_env().unwrap_or(wgpu::Backends::VULKAN | wgpu::Backends::GL);
-        let instance = wgpu::Instance::new(desc);
-        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-            power_preference: wgpu::PowerPreference::HighPerformance,
-            force_fallback_adapter: false,
-            compatible_surface: None,
-            apply_limit_buckets: false,
-        }))
+        let request = |backends: wgpu::Backends| {
+            let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+            desc.backends = backends;
+            let instance = wgpu::Instance::new(desc);
+            pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::HighPerformance,
+                force_fallback_adapter: false,
+                compatible_surface: None,
+                apply_limit_buckets: false,
+            }))
+            .map(|a| (instance, a))
+        };
+        let (instance, adapter) = match wgpu::Backends::from_env() {
+            Some(b) => request(b),
+            None => request(wgpu::Backends::VULKAN).or_else(|_| request(wgpu::Backends::GL)),
+        }
         .map_err(|e| Error::NoAdapter(e.to_string()))?;
         let alimits = adapter.limits();
         let mut limits = wgpu::Limits::downlevel_defaults();

@@ -46,8 +46,11 @@ pub use control::{ControlPoint, ControlRig, GpuControl};
 pub use cpu::CpuBlender;
 pub use curve::{Curve, Interp, Key};
 pub use error::{Error, Result};
-pub use export::write_animated_gltf;
+pub use export::{write_animated_gltf, write_animated_gltf_controlled};
 pub use face::{Bounds, Face, Override, Primitive, SparseDeltas, Target, VrmExpression};
 pub use gpu::{Context, GpuBlender};
-pub use render::{Camera, DrawList, MeshBuffers, RenderOptions, Renderer, render_frames};
+pub use render::{
+    Camera, ControlFrames, DrawList, MeshBuffers, RenderOptions, Renderer, render_frames,
+    render_frames_controlled,
+};
 pub use scene::Scene;

@@ -1,6 +1,7 @@
 //! Offscreen rendering of a (deformed) face: lit, depth-tested, MSAA 4×, read back as an image.
 
 use crate::blend::{BlendedMesh, GpuVertex};
+use crate::control::{ControlRig, GpuControl};
 use crate::cpu::CpuBlender;
 use crate::error::{Error, Result};
 use crate::face::{Bounds, Face};
@@ -516,8 +517,38 @@ pub fn render_frames_with(
     weights_per_frame: &[Vec<f32>],
     opts: &RenderOptions,
 ) -> Result<Vec<RgbaImage>> {
+    render_frames_controlled(ctx, face, weights_per_frame, None, opts)
+}
+
+/// Control-point offsets ΔM_j per frame and the rig they move: the second half of ΔM, after the
+/// target-weight tweaks that are already in the weights.
+#[derive(Debug, Clone, Copy)]
+pub struct ControlFrames<'a> {
+    pub rig: &'a ControlRig,
+    /// One offset per control point for every frame rendered or exported.
+    pub offsets: &'a [Vec<[f32; 3]>],
+}
+
+/// [`render_frames_with`] with the control points moved by their offsets each frame (GPU
+/// kernel, or [`ControlRig::apply`] on the CPU path).
+pub fn render_frames_controlled(
+    ctx: &Context,
+    face: &Face,
+    weights_per_frame: &[Vec<f32>],
+    control: Option<ControlFrames<'_>>,
+    opts: &RenderOptions,
+) -> Result<Vec<RgbaImage>> {
     for w in weights_per_frame {
         face.check_weights(w)?;
+    }
+    if let Some(c) = control
+        && c.offsets.len() != weights_per_frame.len()
+    {
+        return Err(Error::Input(format!(
+            "{} frames of control offsets for {} frames",
+            c.offsets.len(),
+            weights_per_frame.len()
+        )));
     }
     let camera = opts
         .camera
@@ -525,17 +556,33 @@ pub fn render_frames_with(
     let mut renderer = Renderer::new(&ctx.device, &ctx.queue, opts.width, opts.height)?;
     let draws = DrawList::from_face(face);
     let mut out = Vec::with_capacity(weights_per_frame.len());
+    let moved = |f: usize| control.map(|c| (c.rig, &c.offsets[f]));
     if opts.use_cpu {
         let mut cpu = CpuBlender::new(face);
         let buffers = MeshBuffers::new(&ctx.device, face);
-        for w in weights_per_frame {
-            buffers.upload(&ctx.queue, cpu.blend(w)?)?;
+        for (f, w) in weights_per_frame.iter().enumerate() {
+            let mesh = cpu.blend(w)?;
+            match moved(f) {
+                Some((rig, o)) if o.iter().flatten().any(|v| *v != 0.0) => {
+                    let mut m = mesh.clone();
+                    rig.apply(&mut m, o)?;
+                    buffers.upload(&ctx.queue, &m)?;
+                }
+                _ => buffers.upload(&ctx.queue, mesh)?,
+            }
             out.push(renderer.render(&buffers.vertices, &buffers.indices, &draws, &camera)?);
         }
     } else {
         let mut gpu = GpuBlender::new(&ctx.device, &ctx.queue, face)?;
-        for w in weights_per_frame {
-            gpu.blend(w)?;
+        let mut kernel = match control {
+            Some(c) => Some(GpuControl::new(&ctx.device, &ctx.queue, c.rig, &gpu)?),
+            None => None,
+        };
+        for (f, w) in weights_per_frame.iter().enumerate() {
+            match (kernel.as_mut(), moved(f)) {
+                (Some(k), Some((_, o))) => k.blend(&mut gpu, w, o)?,
+                _ => gpu.blend(w)?,
+            }
             out.push(renderer.render(gpu.vertex_buffer(), gpu.index_buffer(), &draws, &camera)?);
         }
     }

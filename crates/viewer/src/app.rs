@@ -998,6 +998,14 @@ impl ViewerApp {
     }
 
     fn status_bar(&mut self, ui: &mut Ui) {
+        if let Some(note) = self.playback.take_announcement() {
+            let msg = if self.status.0.is_empty() {
+                note
+            } else {
+                format!("{}. {note}", self.status.0)
+            };
+            self.status.0 = msg;
+        }
         ui.horizontal(|ui| {
             let (msg, err) = &self.status;
             let color = if *err {
@@ -1117,6 +1125,22 @@ impl ViewerApp {
                             self.dialog = Dialog::Relink(kind, cur);
                         }
                         ui.end_row();
+                    }
+                });
+                ui.label(format!(
+                    "Calibration in use: {}",
+                    self.doc.calibration.origin.describe()
+                ))
+                .on_hover_text(match &self.doc.calibration.origin {
+                    crate::source::CalibrationOrigin::Vowels(_, files) => files
+                        .iter()
+                        .map(|f| f.display().to_string())
+                        .collect::<Vec<_>>()
+                        .join("\n"),
+                    crate::source::CalibrationOrigin::File(p) => p.display().to_string(),
+                    crate::source::CalibrationOrigin::Default => {
+                        "Set one with Relink… (a kuchipaku calibrate file, or a folder of the five vowels)"
+                            .into()
                     }
                 });
             });
@@ -1482,12 +1506,20 @@ impl ViewerApp {
                 });
                 if let Some(p) = go {
                     keep = false;
+                    let face = self
+                        .doc
+                        .face
+                        .as_ref()
+                        .map(|f| (f, self.doc.face_generation));
+                    self.control
+                        .ensure(face, self.doc.mapping.as_ref(), &self.doc.project.scene);
                     match export::run(
                         kind,
                         &self.doc,
                         &p,
                         self.render_state.as_ref(),
                         self.face_view.camera,
+                        &self.control,
                     ) {
                         Ok(msg) => self.info(msg),
                         Err(e) => {

@@ -9,14 +9,14 @@ use crate::face_render::Camera;
 use crate::source::Mapping;
 use egui::{Pos2, Rect, Vec2, pos2};
 use glam::{Mat4, Vec3, Vec4};
-use kuchipaku_morph::{ControlPoint, ControlRig, Curve, Face, Interp, Key, Scene};
+use kuchipaku_morph::{ControlRig, Curve, Face, Interp, Key, Scene};
 use std::sync::Arc;
 
-/// How many handles the mouth region gets, and how far each reaches (× the mean spacing between
-/// neighbouring points). Twelve cover both lips and the corners of an ARKit face without
-/// crowding; a reach a bit over one spacing makes neighbouring handles blend smoothly.
-pub const POINT_COUNT: usize = 12;
-pub const POINT_REACH: f32 = 1.2;
+/// How many handles the mouth region gets, and how far each reaches: the morph crate's
+/// [`ControlRig::for_mouth`], which `kuchipaku render`/`export --project` use too.
+pub use kuchipaku_morph::control::{
+    MOUTH_POINT_COUNT as POINT_COUNT, MOUTH_POINT_REACH as POINT_REACH,
+};
 
 /// A rig and what the face renderer needs to apply it this frame.
 #[derive(Clone)]
@@ -72,29 +72,22 @@ impl ControlMode {
         self.built_for = Some(generation);
         self.generation += 1;
         self.drag = None;
-        let targets: Vec<usize> = match mapping {
-            Some(m) => lip_targets(
-                face,
-                m.mouth_targets()
-                    .into_iter()
-                    .filter_map(|n| face.target_index(n))
-                    .collect(),
-            ),
-            None => Vec::new(),
-        };
-        if targets.is_empty() {
+        let Some(mapping) = mapping else {
             self.rig = None;
             self.error = Some("the mapping names no mouth targets of this face".into());
             return;
-        }
-        match lip_rig(face, &targets) {
+        };
+        match ControlRig::for_mouth(face, mapping) {
             Ok(rig) => {
                 self.rig = Some(Arc::new(rig));
                 self.error = None;
             }
             Err(e) => {
                 self.rig = None;
-                self.error = Some(format!("control points: {e}"));
+                self.error = Some(match e {
+                    kuchipaku_morph::Error::Input(m) => m,
+                    e => format!("control points: {e}"),
+                });
             }
         }
     }
@@ -166,107 +159,6 @@ impl ControlMode {
         }
         None
     }
-}
-
-/// The mouth shapes' targets that move the lips: a target whose region is far larger than the
-/// typical mouth target's (a jaw opener moves the whole chin and neck) would spread the handles
-/// over the jaw, so it is left out (unless nothing else is left).
-fn lip_targets(face: &Face, targets: Vec<usize>) -> Vec<usize> {
-    let region = |k: usize| {
-        let t = &face.targets[k];
-        let thresh = t.max_abs_position * kuchipaku_morph::control::REGION_FRACTION;
-        t.deltas
-            .positions
-            .iter()
-            .filter(|d| d.iter().any(|c| c.abs() > thresh))
-            .count()
-    };
-    let sizes: Vec<(usize, usize)> = targets.iter().map(|&k| (k, region(k))).collect();
-    let mut sorted: Vec<usize> = sizes.iter().map(|s| s.1).filter(|&n| n > 0).collect();
-    sorted.sort_unstable();
-    let Some(&median) = sorted.get(sorted.len() / 2) else {
-        return targets;
-    };
-    let lips: Vec<usize> = sizes
-        .iter()
-        .filter(|(_, n)| *n > 0 && *n <= median * 3)
-        .map(|s| s.0)
-        .collect();
-    if lips.is_empty() { targets } else { lips }
-}
-
-/// A vertex is a candidate handle when a lip target moves it by at least this fraction of the
-/// target's largest delta: tighter than the morph crate's region (0.3), which reaches the
-/// cheeks and the neck for smile and stretch shapes.
-const LIP_FRACTION: f32 = 0.6;
-
-/// [`POINT_COUNT`] handles spread by farthest-point sampling over the lips, reaching
-/// [`POINT_REACH`] × their mean spacing.
-fn lip_rig(face: &Face, targets: &[usize]) -> Result<ControlRig, String> {
-    let base = face.base_positions();
-    let mut moved: Vec<u32> = targets
-        .iter()
-        .flat_map(|&k| {
-            let t = &face.targets[k];
-            let thresh = t.max_abs_position * LIP_FRACTION;
-            t.deltas
-                .vertices
-                .iter()
-                .zip(&t.deltas.positions)
-                .filter(move |(_, d)| d.iter().any(|c| c.abs() > thresh))
-                .map(|(&v, _)| v)
-        })
-        .collect();
-    moved.sort_unstable();
-    moved.dedup();
-    let pos = |v: u32| Vec3::from(base[v as usize]);
-    let centre = moved.iter().map(|&v| pos(v)).sum::<Vec3>() / moved.len().max(1) as f32;
-    let Some(first) = moved
-        .iter()
-        .copied()
-        .min_by(|&a, &b| pos(a).distance(centre).total_cmp(&pos(b).distance(centre)))
-    else {
-        return Err("the mouth targets move no vertices".into());
-    };
-    let mut chosen = vec![first];
-    let mut nearest: Vec<f32> = moved.iter().map(|&v| pos(v).distance(pos(first))).collect();
-    while chosen.len() < POINT_COUNT.min(moved.len()) {
-        let Some((i, _)) = nearest.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)) else {
-            break;
-        };
-        let v = moved[i];
-        chosen.push(v);
-        for (n, &m) in nearest.iter_mut().zip(&moved) {
-            *n = n.min(pos(m).distance(pos(v)));
-        }
-    }
-    let spacing = if chosen.len() > 1 {
-        chosen
-            .iter()
-            .map(|&a| {
-                chosen
-                    .iter()
-                    .filter(|&&b| b != a)
-                    .map(|&b| pos(a).distance(pos(b)))
-                    .fold(f32::INFINITY, f32::min)
-            })
-            .sum::<f32>()
-            / chosen.len() as f32
-    } else {
-        face.bounds.extent() * 0.05
-    };
-    let points = chosen
-        .iter()
-        .map(|&v| ControlPoint {
-            vertex: v,
-            rest: base[v as usize],
-        })
-        .collect();
-    Ok(ControlRig::with_points(
-        face,
-        points,
-        (spacing * POINT_REACH).max(1e-6),
-    ))
 }
 
 /// Mesh-space position of each control point at these target weights (`weights` in the face's

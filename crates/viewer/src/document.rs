@@ -38,7 +38,9 @@ pub fn find_assets() -> Option<PathBuf> {
 }
 
 /// A new project for an audio file: the alignment and calibration found beside it (same stem,
-/// `.lab`/`.julius.lab`/`.TextGrid`; a `calib/` folder), the bundled face and mapping.
+/// `.lab`/`.julius.lab`/`.TextGrid`; a calibration file, or a `calib/` folder holding the five
+/// vowels, from which [`source::load_calibration`] builds one), the bundled face and mapping.
+/// A `calib/` folder without the five vowels is not proposed.
 pub fn project_for_audio(audio: &Path, assets: Option<&Path>) -> Project {
     let dir = audio.parent().unwrap_or(Path::new("."));
     let stem = audio.file_stem().and_then(|s| s.to_str()).unwrap_or("");
@@ -52,7 +54,7 @@ pub fn project_for_audio(audio: &Path, assets: Option<&Path>) -> Project {
         dir.join("calib"),
     ]
     .into_iter()
-    .find(|p| p.exists());
+    .find(|p| p.is_file() || (p.is_dir() && source::vowel_files(p).is_ok()));
     Project {
         audio: Some(audio.to_path_buf()),
         alignment,
@@ -82,6 +84,8 @@ pub struct Document {
     pub face: Option<Arc<Face>>,
     /// Bumped whenever `face` changes, so the GPU rebuilds its mesh.
     pub face_generation: u64,
+    /// The calibration the analysis uses and where it came from.
+    pub calibration: source::CalibrationInUse,
     /// What could not be loaded, per input.
     pub problems: Vec<(InputKind, String)>,
     loaded: Vec<Option<PathBuf>>,
@@ -104,6 +108,10 @@ impl Document {
             mapping: None,
             face: None,
             face_generation: 0,
+            calibration: source::CalibrationInUse {
+                calibration: None,
+                origin: source::CalibrationOrigin::Default,
+            },
             problems: Vec::new(),
             loaded: Vec::new(),
         };
@@ -165,10 +173,22 @@ impl Document {
                 }
             }
         }
-        if let Some(c) = p.calibration.as_deref()
-            && !c.exists()
-        {
-            self.problems.push(missing(InputKind::Calibration, c));
+        self.calibration = source::CalibrationInUse {
+            calibration: None,
+            origin: source::CalibrationOrigin::Default,
+        };
+        if let Some(c) = p.calibration.as_deref() {
+            if !c.exists() {
+                self.problems.push(missing(InputKind::Calibration, c));
+            } else {
+                match source::load_calibration(c) {
+                    Ok(cal) => self.calibration = cal,
+                    Err(e) => self.problems.push((
+                        InputKind::Calibration,
+                        format!("{e}; using the built-in default voice"),
+                    )),
+                }
+            }
         }
 
         self.mapping = None;
@@ -237,8 +257,12 @@ impl Document {
             .alignment
             .as_deref()
             .filter(|a| a.is_file() && !self.phones.is_empty());
-        let calibration = self.project.calibration.as_deref().filter(|c| c.is_file());
-        match source::analyze_pipeline(&path, alignment, calibration, self.project.settings.fps) {
+        match source::analyze_pipeline(
+            &path,
+            alignment,
+            &self.calibration,
+            self.project.settings.fps,
+        ) {
             Ok(t) => {
                 self.track = Some(t);
                 self.track_origin = Some(TrackOrigin::Pipeline);

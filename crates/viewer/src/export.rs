@@ -1,6 +1,11 @@
 //! Export from the UI: the track (JSON/CSV, as `kuchipaku analyze` writes it), the composed
-//! target weights per frame (CSV), and PNG frames of the face.
+//! target weights per frame (CSV), PNG frames of the face and the face as glTF with its
+//! animation. ΔM is in every one that shows the face: target tweaks in the weights, control-point
+//! offsets through the control kernel (PNG) or as morph targets of their own (glTF, see
+//! `kuchipaku_morph::export`). The weights CSV holds target weights only, so it carries the
+//! target tweaks but not the control points.
 
+use crate::control_mode::ControlMode;
 use crate::document::Document;
 use crate::error::{Result, ViewerError};
 use crate::face_render::{self, Camera};
@@ -48,7 +53,7 @@ impl ExportKind {
                 "One PNG per frame of the face view (a folder; created if needed)."
             }
             ExportKind::Gltf => {
-                "The face (.glb or .gltf) with one LINEAR weights animation sampled at every frame, after γ, β and ΔM (the morph crate's exporter, as `kuchipaku export`)."
+                "The face (.glb or .gltf) with one LINEAR weights animation sampled at every frame, after γ, β and ΔM; control-point tweaks become morph targets of their own (the morph crate's exporter, as `kuchipaku export`)."
             }
         }
     }
@@ -87,14 +92,30 @@ fn err(path: &Path, message: impl Into<String>) -> ViewerError {
     }
 }
 
-/// Runs an export. Returns a line for the status bar.
+/// Runs an export. `control` is the viewer's control-point mode, whose rig carries the
+/// project's control tweaks (build it with [`ControlMode::ensure`] first). Returns a line for
+/// the status bar.
 pub fn run(
     kind: ExportKind,
     doc: &Document,
     path: &Path,
     render_state: Option<&egui_wgpu::RenderState>,
     camera: Camera,
+    control: &ControlMode,
 ) -> Result<String> {
+    let scene = &doc.project.scene;
+    if !scene.control_tweaks.is_empty()
+        && control.rig().is_none()
+        && matches!(kind, ExportKind::PngFrames | ExportKind::Gltf)
+    {
+        return Err(err(
+            path,
+            format!(
+                "the project moves control points, but no rig could be built: {}",
+                control.error.as_deref().unwrap_or("no face is loaded")
+            ),
+        ));
+    }
     let track = doc
         .track
         .as_ref()
@@ -148,11 +169,13 @@ pub fn run(
             std::fs::create_dir_all(path).map_err(|e| ViewerError::io(path, e))?;
             let names = face.target_names().to_vec();
             let frames = (0..track.len()).map(|f| {
-                let w = doc.weights_at(track.time(f));
-                names
+                let t = track.time(f);
+                let w = doc.weights_at(t);
+                let weights = names
                     .iter()
                     .map(|n| w.get(n).copied().unwrap_or(0.0))
-                    .collect::<Vec<f32>>()
+                    .collect::<Vec<f32>>();
+                (weights, control.frame(scene, t))
             });
             let size = [512u32, 512];
             let n = face_render::render_frames(
@@ -188,8 +211,21 @@ pub fn run(
                         .collect()
                 })
                 .collect();
-            kuchipaku_morph::write_animated_gltf(&face.path, path, track.fps, &frames, None)
-                .map_err(|e| err(path, e.to_string()))?;
+            let rig = control.rig().filter(|_| !scene.control_tweaks.is_empty());
+            let offsets: Vec<Vec<[f32; 3]>> = match rig {
+                Some(r) => (0..track.len())
+                    .map(|f| r.offsets_at(scene, track.time(f)))
+                    .collect(),
+                None => Vec::new(),
+            };
+            let control = rig.map(|r| kuchipaku_morph::ControlFrames {
+                rig: r,
+                offsets: &offsets,
+            });
+            kuchipaku_morph::write_animated_gltf_controlled(
+                &face.path, path, track.fps, &frames, None, control,
+            )
+            .map_err(|e| err(path, e.to_string()))?;
         }
     }
     Ok(format!("Exported {}", path.display()))

@@ -471,7 +471,7 @@ pub fn render_frames(
     render_state: &egui_wgpu::RenderState,
     face: &Face,
     generation: u64,
-    frames: impl Iterator<Item = Vec<f32>>,
+    frames: impl Iterator<Item = (Vec<f32>, Option<ControlFrame>)>,
     camera: Camera,
     size: [u32; 2],
     mut sink: impl FnMut(usize, Vec<u8>) -> Result<(), String>,
@@ -491,9 +491,18 @@ pub fn render_frames(
         mapped_at_creation: false,
     });
     let mut n = 0;
-    for weights in frames {
+    for (weights, control) in frames {
         let mut enc = device.create_command_encoder(&Default::default());
-        gpu.draw(device, queue, &mut enc, face, &weights, camera, size, None)?;
+        gpu.draw(
+            device,
+            queue,
+            &mut enc,
+            face,
+            &weights,
+            camera,
+            size,
+            control.as_ref(),
+        )?;
         let Some(target) = gpu.target.as_ref() else {
             return Err("no render target".into());
         };

@@ -15,6 +15,7 @@
 //!
 //! The window is [`app::ViewerApp`]; tests drive the same type through `egui_kittest`.
 
+pub mod alsa;
 pub mod app;
 pub mod autosave;
 pub mod control_mode;

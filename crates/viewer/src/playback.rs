@@ -1,16 +1,18 @@
-//! Playback: audio out through rodio, and the clock the face follows.
+//! Playback: audio out through ALSA (loaded at run time, see [`crate::alsa`]), and the clock the
+//! face follows.
 //!
 //! The playhead is the audio's own position when a sound device plays it, so the face stays in
-//! sync with what is heard. Without a device (CI, servers, a busy card) playback runs on a
-//! silent wall clock and [`Playback::output_note`] says so for the status bar. The clock reads
+//! sync with what is heard. Without the sound library or a device (CI, servers, a busy card)
+//! playback runs on a silent wall clock and [`Playback::output_note`] says why for the status
+//! bar. The clock reads
 //! time through [`TimeSource`], so tests drive it with [`MockTime`] and need no sound card (as
 //! kira's mock backend does).
 
+use crate::alsa;
 use std::cell::Cell;
-use std::num::NonZero;
 use std::rc::Rc;
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// Monotonic seconds.
 pub trait TimeSource {
@@ -52,9 +54,7 @@ impl TimeSource for MockTime {
 /// Where the sound goes.
 enum Output {
     Device {
-        // Kept alive for as long as the player plays into it.
-        _sink: rodio::MixerDeviceSink,
-        player: rodio::Player,
+        player: alsa::Player,
         /// The audio position last read and the clock time it changed, to smooth the
         /// device position (which advances in buffer-sized steps).
         last_pos: f64,
@@ -77,28 +77,34 @@ pub struct Playback {
     anchor_time: f64,
     speed: f64,
     loop_range: Option<(f64, f64)>,
+    /// Why the sound device is not used, until the status bar has said it once.
+    announce: Option<String>,
 }
 
 impl Playback {
-    /// Opens the default sound device; falls back to a silent clock (never fails).
+    /// Opens the default sound device; falls back to a silent clock (never fails). Why there is
+    /// no sound is logged once, as a warning, and kept for [`Playback::output_note`].
     pub fn with_default_device() -> Self {
-        let output = match rodio::DeviceSinkBuilder::open_default_sink() {
-            Ok(mut sink) => {
-                sink.log_on_drop(false);
-                let player = rodio::Player::connect_new(sink.mixer());
-                player.pause();
-                Output::Device {
-                    _sink: sink,
-                    player,
-                    last_pos: 0.0,
-                    last_change: 0.0,
-                }
-            }
-            Err(e) => Output::Silent {
-                reason: format!("no sound device ({e}): playing on a silent clock"),
+        Self::with_device(alsa::LIBRARY, alsa::DEVICE)
+    }
+
+    /// Opens `device` of the ALSA library `library` (see [`Playback::with_default_device`]).
+    pub fn with_device(library: &str, device: &str) -> Self {
+        let output = match alsa::Player::open(library, device) {
+            Ok(player) => Output::Device {
+                player,
+                last_pos: 0.0,
+                last_change: 0.0,
             },
+            Err(e) => {
+                let reason = format!("no sound: {e}; playing on a silent clock");
+                log::warn!("{reason}");
+                Output::Silent { reason }
+            }
         };
-        Self::new(Box::new(SystemTime::default()), output)
+        let mut p = Self::new(Box::new(SystemTime::default()), output);
+        p.announce = p.output_note().map(str::to_owned);
+        p
     }
 
     /// A silent clock on `time` (tests, `--no-audio`).
@@ -122,6 +128,7 @@ impl Playback {
             anchor_time: 0.0,
             speed: 1.0,
             loop_range: None,
+            announce: None,
         }
     }
 
@@ -131,6 +138,12 @@ impl Playback {
             Output::Silent { reason } => Some(reason),
             Output::Device { .. } => None,
         }
+    }
+
+    /// Why there is no sound, the first time it is asked after the device could not be opened
+    /// or failed (the status bar says it once; [`Playback::output_note`] keeps saying it).
+    pub fn take_announcement(&mut self) -> Option<String> {
+        self.announce.take()
     }
 
     /// Sets what plays: mono samples at `rate` Hz. Stops and rewinds.
@@ -175,7 +188,7 @@ impl Playback {
         self.speed = speed;
         self.anchor(pos);
         if let Output::Device { player, .. } = &self.output {
-            player.set_speed(speed as f32);
+            player.set_speed(speed);
         }
     }
 
@@ -236,9 +249,7 @@ impl Playback {
             ..
         } = &mut self.output
         {
-            if player.try_seek(Duration::from_secs_f64(t)).is_err() {
-                log::warn!("audio seek to {t:.3} s failed");
-            }
+            player.seek(t);
             *last_pos = t;
             *last_change = now;
         }
@@ -252,6 +263,17 @@ impl Playback {
             return self.anchor_pos;
         }
         let clock = self.anchor_pos + (now - self.anchor_time) * self.speed;
+        if let Output::Device { player, .. } = &self.output
+            && let Some(e) = player.failure()
+        {
+            // The device went away mid-play: go on silently from here (the reason was logged).
+            let reason = format!("no sound: {e}; playing on a silent clock");
+            self.announce = Some(reason.clone());
+            self.output = Output::Silent { reason };
+            self.anchor_pos = clock.clamp(0.0, self.duration);
+            self.anchor_time = now;
+            return self.anchor_pos;
+        }
         let mut pos = match &mut self.output {
             Output::Silent { .. } => clock,
             Output::Device {
@@ -260,7 +282,7 @@ impl Playback {
                 last_change,
                 ..
             } => {
-                let dev = player.get_pos().as_secs_f64();
+                let dev = player.position();
                 if (dev - *last_pos).abs() > 1e-9 {
                     *last_pos = dev;
                     *last_change = now;
@@ -301,17 +323,9 @@ impl Playback {
         let Output::Device { player, .. } = &self.output else {
             return;
         };
-        player.clear();
-        if let Some((samples, rate)) = &self.audio
-            && let Some(rate) = NonZero::new(*rate)
-        {
-            let one = NonZero::<u16>::MIN;
-            player.append(rodio::buffer::SamplesBuffer::new(
-                one,
-                rate,
-                samples.as_slice().to_vec(),
-            ));
-            player.pause();
+        match &self.audio {
+            Some((samples, rate)) => player.set_audio(Arc::clone(samples), *rate),
+            None => player.set_audio(Arc::new(Vec::new()), 1),
         }
     }
 }
@@ -343,6 +357,31 @@ mod tests {
         t.advance(1.0);
         assert!((p.position() - 0.5).abs() < 1e-9);
         assert_eq!(p.output_note(), Some("test"));
+        assert_eq!(
+            p.take_announcement(),
+            None,
+            "a chosen silent clock is not announced"
+        );
+    }
+
+    #[test]
+    fn a_missing_sound_library_runs_the_silent_clock_and_says_why_once() {
+        let mut p = Playback::with_device("libasound-kuchipaku-missing.so.2", "default");
+        let note = p.output_note().expect("silent").to_owned();
+        assert!(
+            note.starts_with("no sound: libasound-kuchipaku-missing.so.2 could not be loaded"),
+            "{note}"
+        );
+        assert_eq!(p.take_announcement().as_deref(), Some(note.as_str()));
+        assert_eq!(p.take_announcement(), None, "said once");
+        p.set_audio(Arc::new(vec![0.0; 1600]), 16_000);
+        p.play();
+        assert!(p.is_playing());
+        assert_eq!(
+            p.output_note(),
+            Some(note.as_str()),
+            "the status bar's hint stays"
+        );
     }
 
     #[test]

@@ -108,28 +108,145 @@ pub enum TrackOrigin {
     Loudness,
 }
 
+/// The speaker calibration the analysis uses, and where it came from (the inspector says).
+#[derive(Debug, Clone)]
+pub struct CalibrationInUse {
+    /// `None`: the analysis crate's built-in default voice.
+    pub calibration: Option<kuchipaku_analysis::calibration::Calibration>,
+    pub origin: CalibrationOrigin,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum CalibrationOrigin {
+    /// No calibration set, or it could not be loaded (then the inputs list the problem).
+    Default,
+    /// A calibration file (`kuchipaku calibrate`).
+    File(std::path::PathBuf),
+    /// Built when the project opened from the five vowel recordings in a folder (a i u e o).
+    Vowels(std::path::PathBuf, Vec<std::path::PathBuf>),
+}
+
+impl CalibrationOrigin {
+    /// One line for the inspector.
+    pub fn describe(&self) -> String {
+        let name = |p: &Path| {
+            p.file_name().map_or_else(
+                || p.display().to_string(),
+                |n| n.to_string_lossy().into_owned(),
+            )
+        };
+        match self {
+            CalibrationOrigin::Default => "the built-in default voice (no calibration)".into(),
+            CalibrationOrigin::File(p) => format!("the file {}", name(p)),
+            CalibrationOrigin::Vowels(dir, _) => {
+                format!("built from the five vowels in {}/", name(dir))
+            }
+        }
+    }
+}
+
+/// The vowels of a calibration folder, in the order a i u e o: for each vowel, the one audio
+/// file whose name (without extension) is the vowel or ends in `_<vowel>` or `-<vowel>`
+/// (`spk1_vowel_a.wav`, `a.flac`). Errors name the vowels missing or found twice.
+pub fn vowel_files(dir: &Path) -> Result<Vec<std::path::PathBuf>> {
+    let bad = |message: String| ViewerError::Input {
+        path: dir.to_path_buf(),
+        message,
+    };
+    let entries = std::fs::read_dir(dir).map_err(|e| bad(e.to_string()))?;
+    let mut files: Vec<std::path::PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.is_file()
+                && p.extension().and_then(|e| e.to_str()).is_some_and(|e| {
+                    matches!(
+                        e.to_ascii_lowercase().as_str(),
+                        "wav" | "flac" | "mp3" | "ogg" | "oga"
+                    )
+                })
+        })
+        .collect();
+    files.sort();
+    let mut found = Vec::new();
+    let mut missing = Vec::new();
+    for v in ["a", "i", "u", "e", "o"] {
+        let hits: Vec<&std::path::PathBuf> = files
+            .iter()
+            .filter(|p| {
+                let stem = p
+                    .file_stem()
+                    .and_then(|s| s.to_str())
+                    .unwrap_or("")
+                    .to_ascii_lowercase();
+                stem == v || stem.ends_with(&format!("_{v}")) || stem.ends_with(&format!("-{v}"))
+            })
+            .collect();
+        match hits.as_slice() {
+            [one] => found.push((*one).clone()),
+            [] => missing.push(v),
+            many => {
+                return Err(bad(format!(
+                    "{} recordings of the vowel {v} ({}): keep one",
+                    many.len(),
+                    many.iter()
+                        .filter_map(|p| p.file_name())
+                        .map(|n| n.to_string_lossy())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )));
+            }
+        }
+    }
+    if !missing.is_empty() {
+        return Err(bad(format!(
+            "no recording of the vowel(s) {} (name them like vowel_a.wav … vowel_o.wav)",
+            missing.join(" ")
+        )));
+    }
+    Ok(found)
+}
+
+/// Loads the calibration at `path`: a calibration file, or a folder of the five vowels (see
+/// [`vowel_files`]), from which a calibration is built as `kuchipaku calibrate` builds one.
+pub fn load_calibration(path: &Path) -> Result<CalibrationInUse> {
+    use kuchipaku_analysis::calibration::Calibration;
+    if path.is_dir() {
+        let files = vowel_files(path)?;
+        let paths: [&Path; 5] = std::array::from_fn(|i| files[i].as_path());
+        let cal = Calibration::from_recordings(paths).map_err(|e| ViewerError::Input {
+            path: path.to_path_buf(),
+            message: format!("calibrating from the vowels: {e}"),
+        })?;
+        return Ok(CalibrationInUse {
+            calibration: Some(cal),
+            origin: CalibrationOrigin::Vowels(path.to_path_buf(), files),
+        });
+    }
+    let cal = Calibration::load(path).map_err(|e| ViewerError::Input {
+        path: path.to_path_buf(),
+        message: strip_path(&e.to_string(), path),
+    })?;
+    Ok(CalibrationInUse {
+        calibration: Some(cal),
+        origin: CalibrationOrigin::File(path.to_path_buf()),
+    })
+}
+
 /// The track `kuchipaku analyze` makes for these inputs (same pipeline and options).
 pub fn analyze_pipeline(
     audio: &Path,
     alignment: Option<&Path>,
-    calibration: Option<&Path>,
+    calibration: &CalibrationInUse,
     fps: f64,
 ) -> Result<Track> {
-    let calibration_data = match calibration {
-        Some(c) if c.is_file() => Some(
-            kuchipaku_analysis::calibration::Calibration::load(c).map_err(|e| {
-                ViewerError::Input {
-                    path: c.to_path_buf(),
-                    message: strip_path(&e.to_string(), c),
-                }
-            })?,
-        ),
-        _ => None,
+    let calibration_path = match &calibration.origin {
+        CalibrationOrigin::Default => None,
+        CalibrationOrigin::File(p) | CalibrationOrigin::Vowels(p, _) => Some(p.clone()),
     };
     let opts = kuchipaku_analysis::pipeline::AnalyzeOptions {
         fps,
-        calibration: calibration_data,
-        calibration_path: calibration.map(Path::to_path_buf),
+        calibration: calibration.calibration.clone(),
+        calibration_path,
         alignment: alignment.map(Path::to_path_buf),
         ..Default::default()
     };
@@ -308,6 +425,72 @@ fn strip_path(message: &str, path: &Path) -> String {
 mod tests {
     use super::*;
     use kuchipaku_morph::{Curve, Interp, Key};
+
+    fn sample_calib() -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/sample/calib")
+    }
+
+    #[test]
+    fn a_calib_folder_of_five_vowels_builds_the_calibration_calibrate_builds() {
+        let dir = sample_calib();
+        let files = vowel_files(&dir).expect("the sample's five vowels");
+        let names: Vec<String> = files
+            .iter()
+            .map(|f| f.file_name().expect("name").to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(
+            names,
+            [
+                "spk1_vowel_a.wav",
+                "spk1_vowel_i.wav",
+                "spk1_vowel_u.wav",
+                "spk1_vowel_e.wav",
+                "spk1_vowel_o.wav"
+            ]
+        );
+        let used = load_calibration(&dir).expect("calibrates");
+        assert_eq!(
+            used.origin,
+            CalibrationOrigin::Vowels(dir.clone(), files.clone())
+        );
+        assert_eq!(
+            used.origin.describe(),
+            "built from the five vowels in calib/"
+        );
+        let paths: [&Path; 5] = std::array::from_fn(|i| files[i].as_path());
+        let direct = kuchipaku_analysis::calibration::Calibration::from_recordings(paths)
+            .expect("calibrate");
+        assert_eq!(used.calibration, Some(direct));
+    }
+
+    #[test]
+    fn an_incomplete_calib_folder_names_the_missing_vowels_and_is_not_proposed() {
+        let tmp = tempfile::tempdir().expect("tempdir");
+        let calib = tmp.path().join("calib");
+        std::fs::create_dir(&calib).expect("mkdir");
+        for v in ["a", "i", "o"] {
+            std::fs::copy(
+                sample_calib().join(format!("spk1_vowel_{v}.wav")),
+                calib.join(format!("vowel_{v}.wav")),
+            )
+            .expect("copy");
+        }
+        let e = vowel_files(&calib).expect_err("two missing").to_string();
+        assert!(e.contains("calib") && e.contains("vowel(s) u e"), "{e}");
+        let audio = tmp.path().join("line.wav");
+        std::fs::copy(sample_calib().join("spk1_vowel_a.wav"), &audio).expect("copy");
+        let p = crate::document::project_for_audio(&audio, None);
+        assert_eq!(p.calibration, None, "an incomplete calib/ is not proposed");
+        for v in ["u", "e"] {
+            std::fs::copy(
+                sample_calib().join(format!("spk1_vowel_{v}.wav")),
+                calib.join(format!("{v}.wav")),
+            )
+            .expect("copy");
+        }
+        let p = crate::document::project_for_audio(&audio, None);
+        assert_eq!(p.calibration, Some(calib));
+    }
 
     fn mapping() -> Mapping {
         let mut m = Mapping::default();

@@ -396,13 +396,29 @@ fn exports_track_weights_gltf_and_png_frames() {
     let frames = app.doc.track.as_ref().expect("track").len();
 
     let json = out.join("t.json");
-    export::run(ExportKind::TrackJson, &app.doc, &json, Some(&rs), cam).expect("track json");
+    export::run(
+        ExportKind::TrackJson,
+        &app.doc,
+        &json,
+        Some(&rs),
+        cam,
+        &app.control,
+    )
+    .expect("track json");
     let back = kuchipaku_analysis::Track::from_json(&std::fs::read_to_string(&json).expect("read"))
         .expect("parse");
     assert_eq!(back.len(), frames);
 
     let csv = out.join("w.csv");
-    export::run(ExportKind::WeightsCsv, &app.doc, &csv, Some(&rs), cam).expect("weights csv");
+    export::run(
+        ExportKind::WeightsCsv,
+        &app.doc,
+        &csv,
+        Some(&rs),
+        cam,
+        &app.control,
+    )
+    .expect("weights csv");
     let text = std::fs::read_to_string(&csv).expect("read");
     let header: Vec<&str> = text.lines().next().expect("header").split(',').collect();
     assert_eq!(&header[..2], ["frame", "time"]);
@@ -428,14 +444,30 @@ fn exports_track_weights_gltf_and_png_frames() {
     );
 
     let glb = out.join("face.glb");
-    export::run(ExportKind::Gltf, &app.doc, &glb, Some(&rs), cam).expect("gltf");
+    export::run(
+        ExportKind::Gltf,
+        &app.doc,
+        &glb,
+        Some(&rs),
+        cam,
+        &app.control,
+    )
+    .expect("gltf");
     let bytes = std::fs::read(&glb).expect("read glb");
     assert_eq!(&bytes[..4], b"glTF");
 
     // PNG frames: only a few, to keep the test quick.
     app.doc.track.as_mut().expect("track").weights.truncate(3);
     let dir = out.join("frames");
-    export::run(ExportKind::PngFrames, &app.doc, &dir, Some(&rs), cam).expect("png frames");
+    export::run(
+        ExportKind::PngFrames,
+        &app.doc,
+        &dir,
+        Some(&rs),
+        cam,
+        &app.control,
+    )
+    .expect("png frames");
     let img = image::open(dir.join("frame_00002.png"))
         .expect("png")
         .to_rgba8();
@@ -447,6 +479,73 @@ fn exports_track_weights_gltf_and_png_frames() {
         distinct.len()
     );
     assert!(!dir.join("frame_00003.png").exists());
+
+    // ΔM as a control-point offset: the PNG frame changes and the glTF gains the point's
+    // morph target, animated.
+    let face = app.doc.face.clone().expect("face");
+    let lift = face.bounds.extent() * 0.03;
+    let curves = [
+        kuchipaku_morph::Curve::constant(0.0),
+        kuchipaku_morph::Curve::constant(lift),
+        kuchipaku_morph::Curve::constant(0.0),
+    ];
+    app.doc.project.scene.control_tweaks.insert(0, curves);
+    let generation = app.doc.face_generation;
+    app.control.ensure(
+        Some((&face, generation)),
+        app.doc.mapping.as_ref(),
+        &app.doc.project.scene,
+    );
+    let tweaked = out.join("tweaked");
+    export::run(
+        ExportKind::PngFrames,
+        &app.doc,
+        &tweaked,
+        Some(&rs),
+        cam,
+        &app.control,
+    )
+    .expect("png frames with ΔM");
+    let moved = image::open(tweaked.join("frame_00002.png"))
+        .expect("png")
+        .to_rgba8();
+    let changed = moved
+        .pixels()
+        .zip(img.pixels())
+        .filter(|(a, b)| a != b)
+        .count();
+    assert!(
+        changed > 20,
+        "the tweak moves the lips in the PNG ({changed} pixels)"
+    );
+    let glb = out.join("tweaked.glb");
+    export::run(
+        ExportKind::Gltf,
+        &app.doc,
+        &glb,
+        Some(&rs),
+        cam,
+        &app.control,
+    )
+    .expect("gltf with ΔM");
+    let exported = kuchipaku_morph::Face::load(&glb).expect("reads back");
+    let k = exported
+        .target_index("kuchipaku_control_0_y")
+        .expect("the point's y offset is a morph target");
+    assert_eq!(
+        exported.targets.len(),
+        face.targets.len() + 1,
+        "only the moved axis"
+    );
+    let rig = app.control.rig().expect("rig");
+    let v = rig.points[0].vertex;
+    let i = exported.targets[k]
+        .deltas
+        .vertices
+        .binary_search(&v)
+        .expect("the point's own vertex moves");
+    let d = exported.targets[k].deltas.positions[i];
+    assert!(d[0] == 0.0 && d[2] == 0.0 && d[1] > 0.5 * lift, "{d:?}");
 }
 
 #[test]

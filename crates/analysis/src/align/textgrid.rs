@@ -4,6 +4,25 @@
 //! newlines allowed, `<exists>`/`<absent>` flags); everything else, such as `xmin =` or
 //! `item [1]:`, is a comment, as is the rest of a line after `!`. Consuming tokens in order reads
 //! the long and short forms (and anything in between) the same way.
+//!
+//! **Rejected, with the line, as Praat rejects them**: text straight after a string's closing
+//! quote (`"a"b`: an undoubled quote inside the text, which would otherwise cut the label short),
+//! and a number that is not one where a number is read (`size = 3x`, `xmin = 1.2.3`, `-inf`:
+//! Praat's "extra text after number"), so no count or time is silently taken from the next
+//! number in the file.
+//!
+//! **Accepted although Praat would not**, because it loses nothing:
+//! - a count or tier number written as a real with no fraction (`2.0`, `1e2`);
+//! - `-0` (read as 0), a byte-order mark, CR or CRLF line ends, form feeds;
+//! - a file that ends after the last tier (trailing tokens of the long and short forms are not
+//!   read), and a header whose file type only starts with `ooTextFile` (`ooTextFile short`);
+//! - intervals out of time order, overlapping or with gaps: the alignment checks
+//!   (`Alignment::validate`) report those with their lines.
+//!
+//! **Stricter than Praat**: a word that looks like a number (starts with a digit, `+`, `-` or
+//! `.` after a space) where a string is read is skipped as Praat skips it, but a number where a
+//! string is read is an error ("expected … (a quoted string)") rather than skipped; a string
+//! must start after a space or a line end (`x="a"` is not read as a string).
 
 use super::{Alignment, Format, Segment, err};
 use crate::Result;
@@ -14,6 +33,8 @@ enum Tok {
     Num(f64),
     Str(String),
     Flag(bool),
+    /// A free-standing word that starts like a number but is not a finite one.
+    Bad(String),
 }
 
 /// Splits a TextGrid into `(token, 1-based line)`.
@@ -62,6 +83,23 @@ fn tokenize(text: &str, path: &Path) -> Result<Vec<(Tok, usize)>> {
                 }
             }
             line += s.matches('\n').count() + s.matches('\r').count() - s.matches("\r\n").count();
+            if let Some(&after) = b.get(j)
+                && !matches!(after, b' ' | b'\t' | b'\n' | b'\r' | 0x0c)
+            {
+                let rest: String = text[j..]
+                    .chars()
+                    .take_while(|c| !c.is_whitespace())
+                    .take(20)
+                    .collect();
+                return Err(err(
+                    path,
+                    line,
+                    &format!(
+                        "text `{rest}` right after the closing quote of \"{}\": a quote inside a string is written twice (\"\")",
+                        s.chars().take(40).collect::<String>()
+                    ),
+                ));
+            }
             out.push((Tok::Str(s.replace("\r\n", "\n")), start_line));
             i = j;
             at_gap = false;
@@ -82,10 +120,11 @@ fn tokenize(text: &str, path: &Path) -> Result<Vec<(Tok, usize)>> {
                     .next()
                     .is_some_and(|c| c.is_ascii_digit() || matches!(c, b'-' | b'+' | b'.')) =>
                 {
-                    if let Ok(v) = w.parse::<f64>()
-                        && v.is_finite()
-                    {
-                        out.push((Tok::Num(if v == 0.0 { 0.0 } else { v }), line));
+                    match w.parse::<f64>() {
+                        Ok(v) if v.is_finite() => {
+                            out.push((Tok::Num(if v == 0.0 { 0.0 } else { v }), line));
+                        }
+                        _ => out.push((Tok::Bad(w.to_owned()), line)),
                     }
                 }
                 _ => {}
@@ -123,6 +162,11 @@ impl Cursor<'_> {
                 self.pos += 1;
                 Ok((*v, *l))
             }
+            Some((Tok::Bad(w), l)) => Err(err(
+                self.path,
+                *l,
+                &format!("`{w}` is not a number (reading {what})"),
+            )),
             Some((_, l)) => Err(err(self.path, *l, &format!("expected {what} (a number)"))),
             None => Err(err(
                 self.path,
@@ -133,6 +177,10 @@ impl Cursor<'_> {
     }
 
     fn string(&mut self, what: &str) -> Result<(String, usize)> {
+        // Praat looks for the opening quote and passes over number-like words on the way.
+        while let Some((Tok::Bad(_), _)) = self.toks.get(self.pos) {
+            self.pos += 1;
+        }
         match self.toks.get(self.pos) {
             Some((Tok::Str(s), l)) => {
                 self.pos += 1;
@@ -421,5 +469,53 @@ mod tests {
             ]
         );
         assert_eq!(toks[2].1, 4, "line counted through the multi-line string");
+    }
+
+    const SHORT: &str = "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n\n0\n1\n<exists>\n1\n\"IntervalTier\"\n\"phones\"\n0\n1\nCOUNT\n0\n0.5\n\"a\"\n0.5\n1\nTEXT\n";
+
+    fn short(count: &str, text: &str) -> String {
+        SHORT.replace("COUNT", count).replace("TEXT", text)
+    }
+
+    #[test]
+    fn reads_the_short_form() {
+        let al = parse(&short("2", "\"i\""), Path::new("t.TextGrid"), None).expect("valid");
+        let phones: Vec<&str> = al.segments.iter().map(|s| s.phone.as_str()).collect();
+        assert_eq!(phones, ["a", "i"]);
+        // A count written as a real with no fraction is read (Praat would not).
+        assert!(parse(&short("2.0", "\"i\""), Path::new("t"), None).is_ok());
+    }
+
+    #[test]
+    fn text_after_a_closing_quote_is_refused_with_its_line() {
+        let e = parse(&short("2", "\"i\"x"), Path::new("t.TextGrid"), None)
+            .expect_err("undoubled quote")
+            .to_string();
+        assert!(e.contains("t.TextGrid:18"), "{e}");
+        assert!(e.contains("`x` right after the closing quote"), "{e}");
+        // A label with a doubled quote is fine, and so is a comment after a space.
+        let al = parse(
+            &short("2", "\"say \"\"i\"\"\" ! note"),
+            Path::new("t"),
+            None,
+        )
+        .expect("doubled quote");
+        assert_eq!(al.segments[1].phone, "say \"i\"");
+    }
+
+    #[test]
+    fn a_count_that_is_not_a_number_is_refused_with_its_line() {
+        for bad in ["2x", "-", "1.2.3", "+inf"] {
+            let e = parse(&short(bad, "\"i\""), Path::new("t.TextGrid"), None)
+                .expect_err(bad)
+                .to_string();
+            assert!(e.contains("t.TextGrid:12"), "{bad}: {e}");
+            assert!(
+                e.contains(&format!("`{bad}` is not a number")),
+                "{bad}: {e}"
+            );
+        }
+        let e = parse(&short("2.5", "\"i\""), Path::new("t"), None).expect_err("fraction");
+        assert!(e.to_string().contains("is not a count"), "{e}");
     }
 }
