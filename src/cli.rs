@@ -60,6 +60,16 @@ pub fn init_logger(verbose: u8) {
         .filter_module("wgpu_core", gpu)
         .filter_module("wgpu_hal", gpu)
         .filter_module("naga", gpu)
+        // symphonia logs its probing of a file at error level; kuchipaku reports the file's
+        // problem itself, in one line.
+        .filter_module(
+            "symphonia",
+            if verbose >= 2 {
+                level
+            } else {
+                log::LevelFilter::Off
+            },
+        )
         .format(|f, r| {
             use std::io::Write;
             let level = match r.level() {

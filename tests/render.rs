@@ -207,7 +207,9 @@ fn render_project_applies_control_point_tweaks_quietly() {
         // probe, no warnings or errors (Mesa's own lavapipe notice may remain).
         let err = String::from_utf8_lossy(&o.stderr).to_lowercase();
         assert!(
-            !err.contains("xdg_runtime_dir") && !err.contains("kuchipaku:") && !err.contains("error"),
+            !err.contains("xdg_runtime_dir")
+                && !err.contains("kuchipaku:")
+                && !err.contains("error"),
             "cpu {cpu}: {err}"
         );
         let tweaked = image::open(&png).expect("a PNG").to_rgb8();
