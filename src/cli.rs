@@ -36,6 +36,22 @@ pub struct Cli {
     pub verbose: u8,
 }
 
+/// Keeps headless runs quiet: without `XDG_RUNTIME_DIR` there is no Wayland session, yet Mesa's
+/// Vulkan device-select layer still looks for one and prints `error: XDG_RUNTIME_DIR is invalid
+/// or not set in the environment.` (twice) when wgpu opens Vulkan. `NODEVICE_SELECT=1` turns
+/// that layer off there (it only picks among several GPUs by the Wayland/X session's one).
+/// Call first thing in `main`, before any thread starts.
+#[allow(unsafe_code)]
+pub fn quiet_headless_gpu() {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none()
+        && std::env::var_os("NODEVICE_SELECT").is_none()
+    {
+        // SAFETY: called at the start of `main`, while the process has a single thread, so no
+        // other thread reads or writes the environment concurrently.
+        unsafe { std::env::set_var("NODEVICE_SELECT", "1") };
+    }
+}
+
 /// Sends the crates' `log` messages to stderr: warnings and errors by default, more with `-v`
 /// (info) and `-vv` (debug), or whatever `RUST_LOG` says when it is set. Each message is one
 /// line, `kuchipaku: warning: …`.

@@ -6,6 +6,7 @@ use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    cli::quiet_headless_gpu();
     let args = cli::Cli::parse();
     cli::init_logger(args.verbose);
     match cli::run(args) {

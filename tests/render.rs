@@ -202,7 +202,11 @@ fn render_project_applies_control_point_tweaks_quietly() {
         if cpu {
             cmd.arg("--cpu");
         }
-        let o = ok(cmd.env_remove("XDG_RUNTIME_DIR").output().expect("runs"));
+        // As on a fresh headless machine: no session, no hints to the Vulkan loader.
+        cmd.env_remove("XDG_RUNTIME_DIR")
+            .env_remove("NODEVICE_SELECT")
+            .env_remove("WGPU_BACKEND");
+        let o = ok(cmd.output().expect("runs"));
         // Headless runs print no scary noise: no "XDG_RUNTIME_DIR is invalid" from a Wayland
         // probe, no warnings or errors (Mesa's own lavapipe notice may remain).
         let err = String::from_utf8_lossy(&o.stderr).to_lowercase();
