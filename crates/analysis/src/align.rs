@@ -16,6 +16,7 @@
 //! - Rhubarb cues become segments named by the Rhubarb shape letter (`A`…`H`, `X`); the format
 //!   tells the timing model to read them as Rhubarb shapes, not phones.
 
+mod compare;
 mod detect;
 mod htk;
 mod lab;
@@ -27,6 +28,7 @@ mod write;
 use crate::{Error, Result};
 use std::path::Path;
 
+pub use compare::boundary_differences;
 pub use detect::detect_format;
 pub(crate) use write::atomic_write as write_text_atomic;
 

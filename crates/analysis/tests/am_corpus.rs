@@ -1,0 +1,237 @@
+//! The built-in acoustic model on the dev corpus (`tests/corpus`) and on real people's speech
+//! (`tests/realvoice`), scored as `shared/tools/score_lipsync.py` scores them (`common::score`),
+//! with the figures the README states asserted (at most 2 points below them, never below the
+//! issue's floors where they are met).
+//!
+//! `cargo test --release -p kuchipaku-analysis --test am_corpus -- --nocapture` prints them.
+
+mod common;
+
+use common::score::{Acc, corpus, csv_of, read_lab, score_csv};
+use kuchipaku_analysis::align::{Alignment, boundary_differences, read_alignment};
+use kuchipaku_analysis::am::aligner::{AlignOptions, align_features};
+use kuchipaku_analysis::am::{binhmm, kana, recognize};
+use kuchipaku_analysis::audio::{Audio, read_audio};
+use kuchipaku_analysis::pipeline::{AnalyzeOptions, TranscriptText, analyze};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+fn wavs(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "wav"))
+        .collect();
+    v.sort();
+    v
+}
+
+fn stem(p: &Path) -> String {
+    p.file_stem().unwrap_or_default().to_string_lossy().to_string()
+}
+
+fn aligned(audio: &Audio, text: &str, vtln: bool) -> Alignment {
+    let model = binhmm::bundled().expect("bundled model");
+    let tr = kana::parse(text, "test").expect("transcript");
+    let feats = recognize::features(model, audio, vtln).expect("features");
+    let opts = AlignOptions {
+        vtln,
+        ..AlignOptions::default()
+    };
+    align_features(
+        model,
+        &feats.data,
+        feats.dim,
+        audio.duration_s(),
+        &recognize::words(&tr),
+        &opts,
+        "test",
+    )
+    .expect("alignment")
+    .to_alignment()
+}
+
+fn within(d: &[f64], ms: f64) -> f64 {
+    100.0 * d.iter().filter(|x| x.abs() * 1000.0 <= ms + 1e-6).count() as f64 / d.len() as f64
+}
+
+fn median_abs_ms(d: &[f64]) -> f64 {
+    let mut a: Vec<f64> = d.iter().map(|x| x.abs() * 1000.0).collect();
+    a.sort_by(f64::total_cmp);
+    a[a.len() / 2]
+}
+
+/// Without the voice warp the front end and search are Julius's: its `-nostrip` boundaries are
+/// found again (in the kit's time convention, 12.5 ms after the frame boundary; ours is
+/// `DEFAULT_OFFSET_MS`). With the warp (the default), boundaries are closer to the truth than
+/// Julius's: median no worse, bias within ±3 ms.
+#[test]
+fn alignment_matches_julius_and_the_truth() {
+    let c = corpus();
+    let offset = AlignOptions::default().offset_ms;
+    let (mut vs_julius, mut vs_truth) = (Vec::new(), Vec::new());
+    for wav in wavs(&c.join("wav")) {
+        let s = stem(&wav);
+        let audio = read_audio(&wav).expect("audio");
+        let text = std::fs::read_to_string(wav.with_extension("txt")).expect("txt");
+        let julius = read_alignment(&c.join(format!("julius/nostrip/{s}.lab")), None).expect("lab");
+        let truth = read_alignment(&c.join(format!("truth/{s}.lab")), None).expect("lab");
+        let plain = aligned(&audio, &text, false);
+        vs_julius.extend(
+            boundary_differences(&plain, &julius)
+                .into_iter()
+                .map(|d| d + (12.5 - offset) / 1000.0),
+        );
+        vs_truth.extend(boundary_differences(&aligned(&audio, &text, true), &truth));
+    }
+    let parity = within(&vs_julius, 10.0);
+    let median = median_abs_ms(&vs_truth);
+    let bias = vs_truth.iter().sum::<f64>() * 1000.0 / vs_truth.len() as f64;
+    println!(
+        "parity with Julius (no warp): {parity:.1} % of {} boundaries within 10 ms; vs truth (warp): median {median:.1} ms, bias {bias:+.1} ms, {:.1} % within 20 ms",
+        vs_julius.len(),
+        within(&vs_truth, 20.0)
+    );
+    assert!(vs_julius.len() > 2500 && vs_truth.len() > 2500);
+    assert!(parity >= 96.4, "parity {parity:.1} %");
+    assert!(median <= 12.5, "median {median:.1} ms");
+    assert!(bias.abs() <= 3.0, "bias {bias:+.1} ms");
+    assert!(within(&vs_truth, 20.0) >= 80.4);
+}
+
+fn score_set(
+    wav_dir: &Path,
+    lab_dir: &Path,
+    fps: f64,
+    opts: impl Fn(&Path) -> AnalyzeOptions,
+) -> BTreeMap<String, Acc> {
+    let mut by: BTreeMap<String, Acc> = BTreeMap::new();
+    for wav in wavs(wav_dir) {
+        let s = stem(&wav);
+        let truth = read_lab(&lab_dir.join(format!("{s}.lab")));
+        let track = analyze(&wav, &opts(&wav)).unwrap_or_else(|e| panic!("{s}: {e}"));
+        let acc = score_csv(&truth, &csv_of(&track), fps);
+        by.entry(s.split('_').next().unwrap_or("").to_string())
+            .or_default()
+            .add(&acc);
+        by.entry("all".into()).or_default().add(&acc);
+    }
+    by
+}
+
+fn opts100() -> AnalyzeOptions {
+    let mut o = AnalyzeOptions {
+        fps: 100.0,
+        ..AnalyzeOptions::default()
+    };
+    o.timing.lead_ms = 0.0;
+    o
+}
+
+/// `analyze --transcript`: the hiragana transcripts aligned internally.
+#[test]
+fn lip_sync_from_a_transcript() {
+    let c = corpus();
+    let by = score_set(&c.join("wav"), &c.join("truth"), 100.0, |wav| AnalyzeOptions {
+        transcript: Some(TranscriptText {
+            text: std::fs::read_to_string(wav.with_extension("txt")).expect("txt"),
+            source: "txt".into(),
+        }),
+        ..opts100()
+    });
+    let all = by["all"];
+    println!("transcript: {}", all.show());
+    assert!(all.vowel() >= 95.5, "{}", all.show());
+    assert!(all.closure() >= 98.0, "{}", all.show());
+    assert!(all.false_closed() <= 3.0, "{}", all.show());
+}
+
+/// Audio alone, no calibration (the phone loop, warped to each voice), every dev speaker.
+#[test]
+fn audio_alone_without_calibration_every_dev_speaker() {
+    let c = corpus();
+    let by = score_set(&c.join("wav"), &c.join("truth"), 100.0, |_| opts100());
+    for (spk, acc) in &by {
+        println!("audio alone, {spk}: {}", acc.show());
+    }
+    // README: spk0 90.9, spk1 90.1, spk2 85.2, spk3 91.2 % right vowels.
+    for (spk, v) in [("spk0", 88.9), ("spk1", 88.1), ("spk2", 85.0), ("spk3", 89.2)] {
+        let a = by[spk];
+        assert!(a.vowel() >= v, "{spk}: {}", a.show());
+        assert!(a.closure() >= 86.9, "{spk}: {}", a.show());
+        assert!(a.false_closed() <= 4.0, "{spk}: {}", a.show());
+    }
+}
+
+/// Real people, no calibration, at their own levels.
+#[test]
+fn audio_alone_real_voices() {
+    let root = corpus().join("../realvoice");
+    let mut sets = Vec::new();
+    for (set, vowel, closure, closed) in [
+        ("pdaa_powerlaw", 92.0, Some(88.0), 3.4),
+        ("commonvoice_ja", 72.1, Some(78.0), 14.5),
+        ("world_vaiueo", 98.0, None, 4.5),
+    ] {
+        let d = root.join(set);
+        let by = score_set(&d.join("wav"), &d.join("lab"), 100.0, |_| opts100());
+        let a = by["all"];
+        println!("{set}: {}", a.show());
+        assert!(a.vowel() >= vowel, "{set}: {}", a.show());
+        if let Some(cl) = closure {
+            assert!(a.closure() >= cl, "{set}: {}", a.show());
+        }
+        assert!(a.false_closed() <= closed, "{set}: {}", a.show());
+        sets.push(a);
+    }
+    // The segmentation kit's own sample (a real speaker; Julius's labels as the reference).
+    let c = corpus().join("segkit_sample");
+    let truth = read_lab(&c.join("sample.julius.lab"));
+    let track = analyze(&c.join("sample.wav"), &opts100()).expect("sample");
+    let a = score_csv(&truth, &csv_of(&track), 100.0);
+    println!("segkit_sample: {}", a.show());
+    assert!(a.vowel() >= 93.7 && a.false_closed() <= 2.0, "{}", a.show());
+}
+
+/// The same lines 20 dB quieter (re-quantised to 16 bits, so with 20 dB more quantisation noise
+/// relative to the speech) give the same vowels and open mouths within a point; closures move
+/// by up to two (README).
+#[test]
+fn a_quieter_recording_gives_the_same_track() {
+    let dir = std::env::temp_dir().join(format!("kuchipaku-am-level-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let c = corpus();
+    let picked: Vec<PathBuf> = wavs(&c.join("wav"));
+    for wav in &picked {
+        let a = read_audio(wav).expect("audio");
+        let spec = hound::WavSpec {
+            channels: 1,
+            sample_rate: a.sample_rate,
+            bits_per_sample: 16,
+            sample_format: hound::SampleFormat::Int,
+        };
+        let mut w = hound::WavWriter::create(dir.join(wav.file_name().expect("name")), spec)
+            .expect("wav");
+        for s in &a.samples {
+            w.write_sample((s * 0.1 * 32767.0).round() as i16)
+                .expect("sample");
+        }
+        w.finalize().expect("wav");
+    }
+    let score = |d: &Path| {
+        let mut acc = Acc::default();
+        for wav in &picked {
+            let s = stem(wav);
+            let truth = read_lab(&c.join(format!("truth/{s}.lab")));
+            let track = analyze(&d.join(format!("{s}.wav")), &opts100()).expect("track");
+            acc.add(&score_csv(&truth, &csv_of(&track), 100.0));
+        }
+        acc
+    };
+    let (loud, quiet) = (score(&c.join("wav")), score(&dir));
+    let _ = std::fs::remove_dir_all(&dir);
+    println!("as recorded: {}\n20 dB down:  {}", loud.show(), quiet.show());
+    assert!((loud.vowel() - quiet.vowel()).abs() <= 1.0);
+    assert!((loud.false_closed() - quiet.false_closed()).abs() <= 1.0);
+    assert!((loud.closure() - quiet.closure()).abs() <= 2.5);
+}
