@@ -8,57 +8,15 @@
 //! agree (Julius and the truth share the transcript's phones; the aligner's optional pauses may
 //! differ, so sequences are matched phone by phone).
 
-use kuchipaku_analysis::align::read_alignment;
+use kuchipaku_analysis::align::{Alignment, boundary_differences, read_alignment};
 use kuchipaku_analysis::am::aligner::{AlignOptions, AlignWord, align_features};
 use kuchipaku_analysis::am::{binhmm, kana, recognize};
 use kuchipaku_analysis::audio::read_audio;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-fn labels(path: &Path) -> Vec<(f64, f64, String)> {
-    read_alignment(path, None)
-        .map(|a| {
-            a.segments
-                .into_iter()
-                .map(|s| (s.start, s.end, s.phone))
-                .collect()
-        })
-        .unwrap_or_default()
-}
-
-/// Boundary differences (ours − theirs, seconds) where the phone on both sides agrees, matched by
-/// a longest common subsequence of the label sequences.
-fn boundary_diffs(ours: &[(f64, f64, String)], theirs: &[(f64, f64, String)]) -> Vec<f64> {
-    let n = ours.len();
-    let m = theirs.len();
-    let mut l = vec![vec![0u32; m + 1]; n + 1];
-    for i in (0..n).rev() {
-        for j in (0..m).rev() {
-            l[i][j] = if ours[i].2 == theirs[j].2 {
-                l[i + 1][j + 1] + 1
-            } else {
-                l[i + 1][j].max(l[i][j + 1])
-            };
-        }
-    }
-    let mut pairs = Vec::new();
-    let (mut i, mut j) = (0, 0);
-    while i < n && j < m {
-        if ours[i].2 == theirs[j].2 {
-            pairs.push((i, j));
-            i += 1;
-            j += 1;
-        } else if l[i + 1][j] >= l[i][j + 1] {
-            i += 1;
-        } else {
-            j += 1;
-        }
-    }
-    pairs
-        .windows(2)
-        .filter(|w| w[1].0 == w[0].0 + 1 && w[1].1 == w[0].1 + 1)
-        .map(|w| ours[w[0].0].1 - theirs[w[0].1].1)
-        .collect()
+fn labels(path: &Path) -> Alignment {
+    read_alignment(path, None).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn stats(name: &str, d: &[f64]) {
@@ -143,16 +101,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             &stem,
         )?;
         seconds += t0.elapsed().as_secs_f64();
-        let ours: Vec<(f64, f64, String)> = al
-            .phones
-            .iter()
-            .map(|p| (p.start, p.end, p.phone.clone()))
-            .collect();
+        let ours = al.to_alignment();
         let truth = labels(&corpus.join("truth").join(format!("{stem}.lab")));
         let jul = labels(&corpus.join("julius/nostrip").join(format!("{stem}.lab")));
-        let dt = boundary_diffs(&ours, &truth);
+        let dt = boundary_differences(&ours, &truth);
         // Julius's times carry its +12.5 ms convention; ours are offset by `offset_ms`.
-        let dj: Vec<f64> = boundary_diffs(&ours, &jul)
+        let dj: Vec<f64> = boundary_differences(&ours, &jul)
             .into_iter()
             .map(|d| d + (12.5 - opts.offset_ms) / 1000.0)
             .collect();

@@ -27,7 +27,10 @@ fn wavs(dir: &Path) -> Vec<PathBuf> {
 }
 
 fn stem(p: &Path) -> String {
-    p.file_stem().unwrap_or_default().to_string_lossy().to_string()
+    p.file_stem()
+        .unwrap_or_default()
+        .to_string_lossy()
+        .to_string()
 }
 
 fn aligned(audio: &Audio, text: &str, vtln: bool) -> Alignment {
@@ -132,12 +135,14 @@ fn opts100() -> AnalyzeOptions {
 #[test]
 fn lip_sync_from_a_transcript() {
     let c = corpus();
-    let by = score_set(&c.join("wav"), &c.join("truth"), 100.0, |wav| AnalyzeOptions {
-        transcript: Some(TranscriptText {
-            text: std::fs::read_to_string(wav.with_extension("txt")).expect("txt"),
-            source: "txt".into(),
-        }),
-        ..opts100()
+    let by = score_set(&c.join("wav"), &c.join("truth"), 100.0, |wav| {
+        AnalyzeOptions {
+            transcript: Some(TranscriptText {
+                text: std::fs::read_to_string(wav.with_extension("txt")).expect("txt"),
+                source: "txt".into(),
+            }),
+            ..opts100()
+        }
     });
     let all = by["all"];
     println!("transcript: {}", all.show());
@@ -155,7 +160,12 @@ fn audio_alone_without_calibration_every_dev_speaker() {
         println!("audio alone, {spk}: {}", acc.show());
     }
     // README: spk0 90.9, spk1 90.1, spk2 85.2, spk3 91.2 % right vowels.
-    for (spk, v) in [("spk0", 88.9), ("spk1", 88.1), ("spk2", 85.0), ("spk3", 89.2)] {
+    for (spk, v) in [
+        ("spk0", 88.9),
+        ("spk1", 88.1),
+        ("spk2", 85.0),
+        ("spk3", 89.2),
+    ] {
         let a = by[spk];
         assert!(a.vowel() >= v, "{spk}: {}", a.show());
         assert!(a.closure() >= 86.9, "{spk}: {}", a.show());
@@ -210,8 +220,8 @@ fn a_quieter_recording_gives_the_same_track() {
             bits_per_sample: 16,
             sample_format: hound::SampleFormat::Int,
         };
-        let mut w = hound::WavWriter::create(dir.join(wav.file_name().expect("name")), spec)
-            .expect("wav");
+        let mut w =
+            hound::WavWriter::create(dir.join(wav.file_name().expect("name")), spec).expect("wav");
         for s in &a.samples {
             w.write_sample((s * 0.1 * 32767.0).round() as i16)
                 .expect("sample");
@@ -230,7 +240,11 @@ fn a_quieter_recording_gives_the_same_track() {
     };
     let (loud, quiet) = (score(&c.join("wav")), score(&dir));
     let _ = std::fs::remove_dir_all(&dir);
-    println!("as recorded: {}\n20 dB down:  {}", loud.show(), quiet.show());
+    println!(
+        "as recorded: {}\n20 dB down:  {}",
+        loud.show(),
+        quiet.show()
+    );
     assert!((loud.vowel() - quiet.vowel()).abs() <= 1.0);
     assert!((loud.false_closed() - quiet.false_closed()).abs() <= 1.0);
     assert!((loud.closure() - quiet.closure()).abs() <= 2.5);

@@ -298,4 +298,3 @@ pub fn steps_csv(segs: &[(f64, f64, String)], fps: f64) -> String {
     }
     out
 }
-

@@ -103,7 +103,8 @@ fn segment_score(m: &AcousticModel, h: &Hmm, f: &Features, f0: usize, f1: usize)
 /// its inner Viterbi score plus the transition into it (previous phone's exit + this one's entry;
 /// none for the first), per frame, log10. Returns the mean |ours − Julius|.
 fn julius_log_check(m: &AcousticModel, cond: &AnalysisConditions, verbose: bool) -> f64 {
-    let log = std::fs::read_to_string(format!("{CORPUS}/julius/example_spk0_s01.julius.log")).unwrap();
+    let log =
+        std::fs::read_to_string(format!("{CORPUS}/julius/example_spk0_s01.julius.log")).unwrap();
     let segs: Vec<(usize, usize, f64, String)> = log
         .lines()
         .filter(|l| l.starts_with('['))
@@ -140,7 +141,11 @@ fn julius_log_check(m: &AcousticModel, cond: &AnalysisConditions, verbose: bool)
         let ns_states = h.states.len();
         let entry = f64::from(h.trans.get(0, 1)) / ln10;
         let exit = f64::from(h.trans.get(ns_states, ns_states + 1)) / ln10;
-        let ours = if k == 0 { inner } else { inner + entry + prev_exit };
+        let ours = if k == 0 {
+            inner
+        } else {
+            inner + entry + prev_exit
+        };
         prev_exit = exit;
         let n = (f1 - f0 + 1) as f64;
         total += ours;
@@ -148,7 +153,10 @@ fn julius_log_check(m: &AcousticModel, cond: &AnalysisConditions, verbose: bool)
         worst = worst.max(d.abs());
         sum_abs += d.abs();
         if verbose && (k < 4 || k + 2 > segs.len()) {
-            println!("  [{f0:4} {f1:4}] {name:5} Julius {ns:10.5}  ours {:10.5}", ours / n);
+            println!(
+                "  [{f0:4} {f1:4}] {name:5} Julius {ns:10.5}  ours {:10.5}",
+                ours / n
+            );
         }
     }
     if verbose {
@@ -265,14 +273,23 @@ fn main() {
     let m = binhmm::load(Path::new("assets/models/hmmdefs_monof_mix16_gid.binhmm")).unwrap();
     let cond = m.conditions.clone();
     println!("model conditions: {cond:?}");
-    assert_eq!(cond, AnalysisConditions::default(), "model header = Julius defaults");
+    assert_eq!(
+        cond,
+        AnalysisConditions::default(),
+        "model header = Julius defaults"
+    );
     julius_log_check(&m, &cond, true);
 
     // Speed: 60 s of corpus speech.
     let fe = Frontend::new(&cond).unwrap();
     let mut long = Vec::new();
     for i in 0..20 {
-        let a = read_audio(Path::new(&format!("{CORPUS}/wav/spk{}_s0{}.wav", i % 4, 1 + i % 9))).unwrap();
+        let a = read_audio(Path::new(&format!(
+            "{CORPUS}/wav/spk{}_s0{}.wav",
+            i % 4,
+            1 + i % 9
+        )))
+        .unwrap();
         long.extend(a.samples);
     }
     long.truncate(60 * 16000);
@@ -285,8 +302,17 @@ fn main() {
     }
     let t0 = Instant::now();
     let st = fe.statics(&long);
-    println!("  statics alone: {} frames in {:.1} ms", st.len(), t0.elapsed().as_secs_f64() * 1e3);
-    println!("speed: {} s of audio → {} frames in {:.1} ms", long.len() / 16000, f.len(), dt.as_secs_f64() * 1e3);
+    println!(
+        "  statics alone: {} frames in {:.1} ms",
+        st.len(),
+        t0.elapsed().as_secs_f64() * 1e3
+    );
+    println!(
+        "speed: {} s of audio → {} frames in {:.1} ms",
+        long.len() / 16000,
+        f.len(),
+        dt.as_secs_f64() * 1e3
+    );
     let t0 = Instant::now();
     let mut st = fe.stream();
     let mut n = 0;
@@ -294,7 +320,10 @@ fn main() {
         n += st.push(c).len();
     }
     n += st.finish().len();
-    println!("stream: {n} frames in {:.1} ms", t0.elapsed().as_secs_f64() * 1e3);
+    println!(
+        "stream: {n} frames in {:.1} ms",
+        t0.elapsed().as_secs_f64() * 1e3
+    );
 
     // The corpus cepstral mean (level-normalised), the stream's default CMN prior.
     let mut means: Vec<Vec<f32>> = Vec::new();
@@ -308,7 +337,9 @@ fn main() {
         }
     }
     let k = means.len() as f32;
-    let avg: Vec<f32> = (0..12).map(|d| means.iter().map(|m| m[d]).sum::<f32>() / k).collect();
+    let avg: Vec<f32> = (0..12)
+        .map(|d| means.iter().map(|m| m[d]).sum::<f32>() / k)
+        .collect();
     let sd: Vec<f32> = (0..12)
         .map(|d| (means.iter().map(|m| (m[d] - avg[d]).powi(2)).sum::<f32>() / k).sqrt())
         .collect();
@@ -318,9 +349,14 @@ fn main() {
     // Level dependence: features at a lower level vs at the corpus level, speech vs pauses.
     println!("level dependence (mean |Δ| over c1..c12 after CMN, and over Δc, ΔE), corpus files:");
     for gain in [0.5f32, 0.1, 0.01, 0.001, 1e-4] {
-        let (mut ds, mut ns, mut dq, mut nq, mut dd, mut nd) = (0f64, 0usize, 0f64, 0usize, 0f64, 0usize);
+        let (mut ds, mut ns, mut dq, mut nq, mut dd, mut nd) =
+            (0f64, 0usize, 0f64, 0usize, 0f64, 0usize);
         for i in 0..16 {
-            let stem = format!("spk{}_s{:02}", i % 4, [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 17, 22][i]);
+            let stem = format!(
+                "spk{}_s{:02}",
+                i % 4,
+                [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 17, 22][i]
+            );
             let a = read_audio(Path::new(&format!("{CORPUS}/wav/{stem}.wav"))).unwrap();
             let lab = read_lab(Path::new(&format!("{CORPUS}/truth/{stem}.lab")));
             let q: Vec<f32> = a.samples.iter().map(|v| v * gain).collect();
@@ -335,8 +371,14 @@ fn main() {
                     .iter()
                     .find(|(a, b, _)| *a <= c && c < *b)
                     .is_none_or(|(_, _, p)| p.starts_with("sil") || p == "sp");
-                let d: f64 = (0..12).map(|d| f64::from((f1.frame(t)[d] - f2.frame(t)[d]).abs())).sum::<f64>() / 12.0;
-                let e: f64 = (12..f1.dim).map(|d| f64::from((f1.frame(t)[d] - f2.frame(t)[d]).abs())).sum::<f64>() / (f1.dim - 12) as f64;
+                let d: f64 = (0..12)
+                    .map(|d| f64::from((f1.frame(t)[d] - f2.frame(t)[d]).abs()))
+                    .sum::<f64>()
+                    / 12.0;
+                let e: f64 = (12..f1.dim)
+                    .map(|d| f64::from((f1.frame(t)[d] - f2.frame(t)[d]).abs()))
+                    .sum::<f64>()
+                    / (f1.dim - 12) as f64;
                 if sil {
                     dq += d;
                     nq += 1;
@@ -377,10 +419,14 @@ fn main() {
             assert_eq!(&g.frame(t)[12..], &b.frame(t)[12..]);
         }
     }
-    let v: Vec<String> = by_sec.iter().map(|(s, n)| format!("{:.3}", s / (*n).max(1) as f64)).collect();
+    let v: Vec<String> = by_sec
+        .iter()
+        .map(|(s, n)| format!("{:.3}", s / (*n).max(1) as f64))
+        .collect();
     println!("stream − batch, mean |Δ| over c1..c12 in second 1, 2, …: {v:?} (deltas identical)");
 
-    let mut variants: Vec<(&str, AnalysisConditions, Gain)> = vec![("real front end", cond.clone(), Gain::None)];
+    let mut variants: Vec<(&str, AnalysisConditions, Gain)> =
+        vec![("real front end", cond.clone(), Gain::None)];
     let mut c = cond.clone();
     c.preemph = 0.0;
     variants.push(("no pre-emphasis", c, Gain::None));
@@ -402,8 +448,16 @@ fn main() {
     let mut c = cond.clone();
     c.fbank = 26;
     variants.push(("26 channels", c, Gain::None));
-    variants.push(("real, level ×0.01 (−40 dB)", cond.clone(), Gain::Fixed(0.01)));
-    variants.push(("real, level ×0.001 (−60 dB)", cond.clone(), Gain::Fixed(0.001)));
+    variants.push((
+        "real, level ×0.01 (−40 dB)",
+        cond.clone(),
+        Gain::Fixed(0.01),
+    ));
+    variants.push((
+        "real, level ×0.001 (−60 dB)",
+        cond.clone(),
+        Gain::Fixed(0.001),
+    ));
     variants.push(("real, level_gain", cond.clone(), Gain::Normalised));
     variants.push(("real, streaming (MAP-CMN)", cond.clone(), Gain::Stream));
     println!(
@@ -412,7 +466,11 @@ fn main() {
     );
     for (name, c, g) in variants {
         let s = evaluate(&m, &c, g);
-        let jl = if matches!(g, Gain::None) { julius_log_check(&m, &c, false) } else { f64::NAN };
+        let jl = if matches!(g, Gain::None) {
+            julius_log_check(&m, &c, false)
+        } else {
+            f64::NAN
+        };
         println!(
             "{name:32} {:>8} {:>9.1}% {:>9.1}% {:>16.2} {:>14.4}",
             s.frames,
