@@ -47,6 +47,7 @@
 //! | [`audio`] | decoding (WAV of any depth via hound, others via symphonia), downmix, resampling, a streaming reader |
 //! | [`frame`], [`lpc`], [`roots`], [`formant`], [`tracker`] | framing, Burg/Levinson LPC, closed-phase weighted LPC (the default for formants), polynomial roots, formant candidates and bandwidths, the Viterbi tracker |
 //! | [`features`], [`calibration`], [`vowel`], [`closure`], [`acoustic`], [`stream`] | per-frame features, the speaker calibration file, vowel and lip-closure weights, audio → [`Track`], its streaming twin |
+//! | [`am`] | kuchipaku's own acoustic model: HMM readers, Julius's front end, kana → phones, forced alignment, the phone loop (audio alone, any voice) |
 //! | [`align`], [`phones`], [`julius`] | alignment readers/writers, the phone → mouth-shape map, Julius's traps |
 //! | [`timing`], [`keyframes`], [`pipeline`] | the timing model (influence times, closures, visual lead), optimal keyframe reduction, the whole job |
 //! | [`track`] | the result: weights per animation frame |

@@ -122,13 +122,10 @@ pub fn analyze(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Track> {
     {
         return Err(Error::Parameter(format!("max_error must be ≥ 0, got {e}")));
     }
-    // The audio is read once and brought to a standard level, so that a line recorded 40 dB
-    // quieter gives the same track: every threshold downstream is then relative to the speech.
+    // The audio is read once, its DC offset removed and brought to a standard level, so that a
+    // line recorded 40 dB quieter gives the same track: every threshold downstream is then relative to the speech.
     let mut audio = crate::audio::read_audio(audio_path)?;
-    let gain = crate::am::mfcc::level_gain(&audio.samples);
-    if gain != 1.0 {
-        audio.samples.iter_mut().for_each(|s| *s *= gain);
-    }
+    recognize::normalise_level(&mut audio.samples);
     let acoustic = analyze_acoustic(
         &audio,
         &AcousticOptions {

@@ -19,16 +19,12 @@ use crate::audio::Audio;
 /// rate.
 /// `vtln` warps the front end to the voice ([`super::vtln`]); off, the features are Julius's.
 pub fn features(model: &AcousticModel, audio: &Audio, vtln: bool) -> Result<Features> {
-    let gain = mfcc::level_gain(&audio.samples);
     let mut a = if audio.sample_rate == model.conditions.sample_rate {
         audio.clone()
     } else {
         audio.resampled(model.conditions.sample_rate)?
     };
-    if gain != 1.0 {
-        // Clipping is not a concern: the front end works on the float values.
-        a.samples.iter_mut().for_each(|s| *s *= gain);
-    }
+    normalise_level(&mut a.samples);
 
     let warp = if vtln {
         super::vtln::estimate(model, &a.samples)?
@@ -39,6 +35,23 @@ pub fn features(model: &AcousticModel, audio: &Audio, vtln: bool) -> Result<Feat
     Ok(Frontend::new(&model.conditions)?
         .with_warp(warp)?
         .batch(&a.samples))
+}
+
+/// Removes a DC offset (the signal's mean) and brings the speech to the standard level
+/// ([`mfcc::level_gain`]). Idempotent: audio already normalised is left as it is. Clipping is not
+/// a concern: the analyses work on the float values.
+pub fn normalise_level(samples: &mut [f32]) {
+    if samples.is_empty() {
+        return;
+    }
+    let mean = (samples.iter().map(|s| f64::from(*s)).sum::<f64>() / samples.len() as f64) as f32;
+    if mean.abs() > 1e-6 {
+        samples.iter_mut().for_each(|s| *s -= mean);
+    }
+    let gain = mfcc::level_gain(samples);
+    if (gain - 1.0).abs() > 1e-4 {
+        samples.iter_mut().for_each(|s| *s *= gain);
+    }
 }
 
 /// The transcript's words as the aligner takes them.
