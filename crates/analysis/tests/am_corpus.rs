@@ -205,7 +205,7 @@ fn audio_alone_real_voices() {
 
 /// The same lines 20 dB quieter (re-quantised to 16 bits, so with 20 dB more quantisation noise
 /// relative to the speech) give the same vowels and open mouths within a point; closures move
-/// by up to two (README).
+/// by 1.3 points (README), asserted within two.
 #[test]
 fn a_quieter_recording_gives_the_same_track() {
     let dir = std::env::temp_dir().join(format!("kuchipaku-am-level-{}", std::process::id()));
@@ -247,5 +247,5 @@ fn a_quieter_recording_gives_the_same_track() {
     );
     assert!((loud.vowel() - quiet.vowel()).abs() <= 1.0);
     assert!((loud.false_closed() - quiet.false_closed()).abs() <= 1.0);
-    assert!((loud.closure() - quiet.closure()).abs() <= 2.5);
+    assert!((loud.closure() - quiet.closure()).abs() <= 2.0);
 }

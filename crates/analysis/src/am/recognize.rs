@@ -37,7 +37,7 @@ pub fn features(model: &AcousticModel, audio: &Audio, vtln: bool) -> Result<Feat
         .batch(&a.samples))
 }
 
-/// Removes a DC offset (the signal's mean) and brings the speech to the standard level
+/// Removes a DC offset (the signal's mean, when above −60 dBFS) and brings the speech to the standard level
 /// ([`mfcc::level_gain`]). Idempotent: audio already normalised is left as it is. Clipping is not
 /// a concern: the analyses work on the float values.
 pub fn normalise_level(samples: &mut [f32]) {
@@ -45,7 +45,9 @@ pub fn normalise_level(samples: &mut [f32]) {
         return;
     }
     let mean = (samples.iter().map(|s| f64::from(*s)).sum::<f64>() / samples.len() as f64) as f32;
-    if mean.abs() > 1e-6 {
+    // Only an offset that matters (above −60 dBFS) is taken out: below that the front end's
+    // per-frame pre-emphasis removes it anyway, and Julius's features stay exactly Julius's.
+    if mean.abs() > 1e-3 {
         samples.iter_mut().for_each(|s| *s -= mean);
     }
     let gain = mfcc::level_gain(samples);
