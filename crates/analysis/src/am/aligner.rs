@@ -230,16 +230,7 @@ pub fn align_features(
             packed.best_any(x).1
         })
         .collect();
-    let offset_s = opts.offset_ms / 1000.0;
-    let time = |f: usize| -> f64 {
-        if f == 0 {
-            0.0
-        } else if f >= t_len {
-            duration_s
-        } else {
-            (f as f64 * shift_s + offset_s).clamp(0.0, duration_s)
-        }
-    };
+    let time = |f: usize| boundary_time(f, t_len, shift_s, opts.offset_ms, duration_s);
     let mut phones = Vec::new();
     let mut warnings = Vec::new();
     let mut misfits = 0usize;
@@ -282,6 +273,18 @@ pub fn align_features(
         log_likelihood: path.score,
         warnings,
     })
+}
+
+/// The time (s) of a boundary before frame `f` of `t_len`: the audio's start and end at the
+/// ends, else `f · shift + offset_ms`, within the audio.
+pub fn boundary_time(f: usize, t_len: usize, shift_s: f64, offset_ms: f64, duration_s: f64) -> f64 {
+    if f == 0 {
+        0.0
+    } else if f >= t_len {
+        duration_s
+    } else {
+        (f as f64 * shift_s + offset_ms / 1000.0).clamp(0.0, duration_s)
+    }
 }
 
 /// Fewest frames a model can take (its emitting states without skips).

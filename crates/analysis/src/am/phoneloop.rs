@@ -7,7 +7,7 @@
 //! keeps the decoder from splitting vowels into runs of short phones. The result is an ordinary
 //! [`Alignment`] that the timing model turns into mouth shapes, as it does a real aligner's.
 
-use super::aligner::{AlignedPhone, DEFAULT_OFFSET_MS, PhoneAlignment};
+use super::aligner::{AlignedPhone, DEFAULT_OFFSET_MS, PhoneAlignment, boundary_time};
 use super::decode::{Network, Node, SearchOptions, viterbi};
 use super::model::AcousticModel;
 use crate::{Error, Result};
@@ -155,16 +155,7 @@ pub fn decode_features(
         }
         search.beam *= 4.0;
     };
-    let offset_s = opts.offset_ms / 1000.0;
-    let time = |f: usize| -> f64 {
-        if f == 0 {
-            0.0
-        } else if f >= t_len {
-            duration_s
-        } else {
-            (f as f64 * shift_s + offset_s).clamp(0.0, duration_s)
-        }
-    };
+    let time = |f: usize| boundary_time(f, t_len, shift_s, opts.offset_ms, duration_s);
     let phones = path
         .segments
         .iter()
