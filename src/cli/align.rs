@@ -2,8 +2,7 @@
 //! the built-in Japanese acoustic model, one file or a folder of them.
 
 use super::CliError;
-use super::analyze::collect_inputs;
-use indicatif::{ProgressBar, ProgressStyle};
+use super::analyze::{collect_inputs, progress_bar};
 use kuchipaku::analysis::align::write_alignment;
 use kuchipaku::analysis::am::aligner::{AlignOptions, PhoneAlignment};
 use kuchipaku::analysis::am::model::AcousticModel;
@@ -11,7 +10,6 @@ use kuchipaku::analysis::am::{self, binhmm, kana, recognize};
 use kuchipaku::analysis::audio::read_audio;
 use kuchipaku::output::write_atomic;
 use rayon::prelude::*;
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 /// Align a transcript to speech with the built-in Japanese acoustic model.
@@ -263,16 +261,7 @@ fn run_batch(args: &Args, model: &AcousticModel) -> Result<(), CliError> {
         )));
     }
     std::fs::create_dir_all(&args.output).map_err(CliError::io(&args.output))?;
-    let bar = if std::io::stderr().is_terminal() {
-        let b = ProgressBar::new(jobs.len() as u64);
-        b.set_style(
-            ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed_precise} eta {eta} {msg}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        b
-    } else {
-        ProgressBar::hidden()
-    };
+    let bar = progress_bar(jobs.len());
     let failed: usize = jobs
         .par_iter()
         .map(|job| {

@@ -156,16 +156,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     }
 
     std::fs::create_dir_all(&args.output).map_err(CliError::io(&args.output))?;
-    let bar = if std::io::stderr().is_terminal() {
-        let b = ProgressBar::new(inputs.len() as u64);
-        b.set_style(
-            ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed_precise} eta {eta} {msg}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        b
-    } else {
-        ProgressBar::hidden()
-    };
+    let bar = progress_bar(inputs.len());
     let failed: usize = inputs
         .par_iter()
         .map(|audio| {
@@ -204,6 +195,19 @@ pub fn run(args: Args) -> Result<(), CliError> {
 }
 
 /// Expands folders into their audio files (sorted, not recursive).
+/// The batch progress bar: drawn on a terminal, hidden otherwise (logs, CI, pipes).
+pub(super) fn progress_bar(len: usize) -> ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::new(len as u64);
+    b.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed_precise} eta {eta} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    b
+}
+
 pub(super) fn collect_inputs(paths: &[PathBuf]) -> Result<Vec<PathBuf>, CliError> {
     let mut out = Vec::new();
     for p in paths {

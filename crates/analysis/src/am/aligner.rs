@@ -107,8 +107,14 @@ fn hmm_of(model: &AcousticModel, phone: &str, source: &str) -> Result<usize> {
     })
 }
 
-/// The alignment network of `words` (see the module docs).
-pub fn network(model: &AcousticModel, words: &[AlignWord], source: &str) -> Result<Network> {
+/// The alignment network of `words` (see the module docs); `pause_penalty` is paid for a pause
+/// where the transcript marks none.
+pub fn network(
+    model: &AcousticModel,
+    words: &[AlignWord],
+    pause_penalty: f32,
+    source: &str,
+) -> Result<Network> {
     let mut nodes: Vec<Node> = Vec::new();
     let sp = model.hmm_index("sp");
     let push = |nodes: &mut Vec<Node>, hmm: usize| {
@@ -144,11 +150,7 @@ pub fn network(model: &AcousticModel, words: &[AlignWord], source: &str) -> Resu
         if let (Some(sp), Some(nw)) = (sp, next_pause) {
             let s = push(&mut nodes, sp);
             nodes[last].next.push((s, 0.0));
-            let pen = if nw.pause_before {
-                0.0
-            } else {
-                model_pause_penalty(model)
-            };
+            let pen = if nw.pause_before { 0.0 } else { pause_penalty };
             tails = vec![(last, 0.0), (s, pen)];
         }
     }
@@ -161,10 +163,6 @@ pub fn network(model: &AcousticModel, words: &[AlignWord], source: &str) -> Resu
         starts: vec![(first, 0.0)],
         finals: vec![end],
     })
-}
-
-fn model_pause_penalty(_model: &AcousticModel) -> f32 {
-    AlignOptions::default().pause_penalty
 }
 
 /// Aligns `words` to feature frames (`dim` values each, the model's front end, frame `f`
@@ -205,7 +203,7 @@ pub fn align_features(
             ),
         });
     }
-    let net = network(model, words, source)?;
+    let net = network(model, words, opts.pause_penalty, source)?;
     let mut search = opts.search;
     let path = loop {
         if let Some(p) = viterbi(model, &net, frames, dim, search) {

@@ -204,9 +204,8 @@ pub fn viterbi(
                     if s > entry[r] {
                         if entry[r] == ninf {
                             touched.push(r);
-                        } else if let Some(pos) = touched[..k].iter().position(|&z| z == r) {
+                        } else if touched[..k].contains(&r) {
                             // Already recorded with a worse score: record it again.
-                            let _ = pos;
                             touched.push(r);
                         }
                         entry[r] = s;

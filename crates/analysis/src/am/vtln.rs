@@ -35,13 +35,17 @@ pub fn estimate(model: &AcousticModel, samples: &[f32]) -> Result<f64> {
     };
     let fe = Frontend::new(&model.conditions)?;
     let packed = PackedModel::new(model);
-    let silence_state = |i: usize| {
-        model
-            .hmms
-            .iter()
-            .filter(|h| h.name.starts_with("sil") || h.name == "sp")
-            .any(|h| h.states.contains(&i))
-    };
+    // States of the pause models, so that silence does not decide the warp.
+    let mut silence = vec![false; model.states.len()];
+    for h in model
+        .hmms
+        .iter()
+        .filter(|h| h.name.starts_with("sil") || h.name == "sp")
+    {
+        for &i in &h.states {
+            silence[i] = true;
+        }
+    }
     // Which frames are speech: judged once, unwarped.
     let base = fe.batch(samples);
     if base.is_empty() {
@@ -50,7 +54,7 @@ pub fn estimate(model: &AcousticModel, samples: &[f32]) -> Result<f64> {
     let step = base.len().div_ceil(MAX_FRAMES).max(1);
     let picked: Vec<usize> = (0..base.len())
         .step_by(step)
-        .filter(|&t| !silence_state(packed.best_any(base.frame(t)).0))
+        .filter(|&t| !silence[packed.best_any(base.frame(t)).0])
         .collect();
     if picked.len() < 20 {
         return Ok(1.0);
