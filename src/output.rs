@@ -4,8 +4,13 @@ use std::fs::{self, File};
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
-/// Writes `path` atomically: the bytes go to a hidden file beside it, are flushed to disk, then
-/// renamed over `path`. On error the temporary file is removed and `path` is untouched.
+/// Writes `path` atomically: the bytes go to a hidden file beside it, then are renamed over
+/// `path`. On error the temporary file is removed and `path` is untouched, so a reader sees the
+/// old file or the whole new one, never a partial one.
+///
+/// The CLI's outputs (tracks, CSVs, alignments, PNGs) are made again by running the command, so
+/// the data is not forced to disk before the rename (no `fsync`: it was a quarter of `formants`'
+/// file-to-file time); the viewer's project saves, which hold an artist's work, do force it.
 pub fn write_atomic(
     path: &Path,
     write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
@@ -14,8 +19,7 @@ pub fn write_atomic(
     let result = (|| {
         let mut file = io::BufWriter::new(File::create(&tmp)?);
         write(&mut file)?;
-        let file = file.into_inner().map_err(io::IntoInnerError::into_error)?;
-        file.sync_all()?;
+        file.into_inner().map_err(io::IntoInnerError::into_error)?;
         fs::rename(&tmp, path)
     })();
     if result.is_err() {
