@@ -9,6 +9,7 @@ mod export;
 mod face;
 mod formants;
 mod julius_prep;
+mod live;
 mod phones;
 mod render;
 mod viewer;
@@ -117,6 +118,7 @@ pub enum Command {
     Phones(phones::Args),
     #[command(name = "julius-prep")]
     JuliusPrep(julius_prep::Args),
+    Live(live::Args),
     Viewer(viewer::Args),
 }
 
@@ -130,6 +132,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Export(a) => export::run(a),
         Command::Phones(a) => phones::run(a),
         Command::JuliusPrep(a) => julius_prep::run(a),
+        Command::Live(a) => live::run(a),
         Command::Viewer(a) => viewer::run(a),
     }
 }

@@ -8,11 +8,15 @@
 //! - [`morph`]: a glTF face with morph targets, composed with the artist's curves
 //!   (ΔC = γ·ΔP + ΔE + ΔM) and blended on the GPU (or by the CPU twin); offscreen rendering; export.
 //! - [`viewer`]: the artist's egui app.
+//! - [`audio`]: sound in and out (ALSA, loaded at run time); [`live`] ties a microphone to the
+//!   streaming analyser and sends the weights on (JSON lines, the VMC protocol).
 //!
 //! See `ARCHITECTURE.md` for how they fit together.
 
 pub use kuchipaku_analysis as analysis;
+pub use kuchipaku_audio as audio;
 pub use kuchipaku_morph as morph;
 pub use kuchipaku_viewer as viewer;
 
+pub mod live;
 pub mod output;

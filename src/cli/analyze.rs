@@ -59,6 +59,11 @@ pub struct Args {
     /// against --calibration (or the built-in voice), closures from the level.
     #[arg(long)]
     pub no_phone_loop: bool,
+    /// Analyse the audio at the level it was recorded, without first bringing it to a standard
+    /// level: what `kuchipaku live` does, which cannot know a take's level in advance. With
+    /// --no-phone-loop --lead-ms 0 the track is then exactly `kuchipaku live --input`'s.
+    #[arg(long)]
+    pub keep_level: bool,
     /// TextGrid tier to read phones from (default: `phones`, else the first interval tier).
     #[arg(long)]
     pub tier: Option<String>,
@@ -138,6 +143,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             transcript: transcript_for(audio, args.text.as_deref(), args.transcript.as_deref())?,
             phone_loop: !args.no_phone_loop,
             model: model.clone(),
+            normalise_level: !args.keep_level,
             ..AnalyzeOptions::default()
         };
         if let Some(l) = args.lead_ms {

@@ -10,6 +10,8 @@ pub enum CliError {
     Morph(#[from] kuchipaku::morph::Error),
     #[error(transparent)]
     Viewer(#[from] kuchipaku::viewer::ViewerError),
+    #[error(transparent)]
+    Live(#[from] kuchipaku::live::LiveError),
     #[error("{path}: {source}")]
     Io {
         path: PathBuf,

@@ -58,6 +58,12 @@ pub struct AnalyzeOptions {
     pub phone_loop: bool,
     /// An acoustic model of your own (Julius `.binhmm` or HTK MMF; `None`: the bundled one).
     pub model: Option<Arc<AcousticModel>>,
+    /// Bring the audio to a standard level first (its 95th-percentile frame at −20 dBFS, DC
+    /// offset out; default on), so the level a line was recorded at does not matter. Off: the
+    /// audio as recorded, as live input sees it (which cannot know a whole take's level in
+    /// advance); with `phone_loop` off and no lead the track is then the streaming
+    /// analyser's ([`crate::stream`]) frame for frame.
+    pub normalise_level: bool,
 }
 
 /// A transcript and where it came from (a file name, or `--text`), for messages.
@@ -83,6 +89,7 @@ impl Default for AnalyzeOptions {
             transcript: None,
             phone_loop: true,
             model: None,
+            normalise_level: true,
         }
     }
 }
@@ -125,7 +132,9 @@ pub fn analyze(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Track> {
     // The audio is read once, its DC offset removed and brought to a standard level, so that a
     // line recorded 40 dB quieter gives the same track: every threshold downstream is then relative to the speech.
     let mut audio = crate::audio::read_audio(audio_path)?;
-    recognize::normalise_level(&mut audio.samples);
+    if opts.normalise_level {
+        recognize::normalise_level(&mut audio.samples);
+    }
     let acoustic = analyze_acoustic(
         &audio,
         &AcousticOptions {

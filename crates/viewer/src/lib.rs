@@ -15,7 +15,6 @@
 //!
 //! The window is [`app::ViewerApp`]; tests drive the same type through `egui_kittest`.
 
-pub mod alsa;
 pub mod app;
 pub mod autosave;
 pub mod control_mode;

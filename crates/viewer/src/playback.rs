@@ -1,4 +1,4 @@
-//! Playback: audio out through ALSA (loaded at run time, see [`crate::alsa`]), and the clock the
+//! Playback: audio out through ALSA (loaded at run time, see [`kuchipaku_audio`]), and the clock the
 //! face follows.
 //!
 //! The playhead is the audio's own position when a sound device plays it, so the face stays in
@@ -8,7 +8,7 @@
 //! time through [`TimeSource`], so tests drive it with [`MockTime`] and need no sound card (as
 //! kira's mock backend does).
 
-use crate::alsa;
+use kuchipaku_audio as alsa;
 use std::cell::Cell;
 use std::rc::Rc;
 use std::sync::Arc;
