@@ -126,20 +126,42 @@ fn stereo_at_44_1_khz_from_a_capture_device_gives_the_offline_track() {
     assert!(open > 30, "the speech opens the mouth ({open} frames)");
 }
 
+/// A device whose hardware runs at 44.1 kHz only: ALSA's plug layer in front of it, with no
+/// rate converter to offer any other rate.
+fn only_44_1_khz(dir: &Path, infile: &Path) -> PathBuf {
+    let conf = dir.join("asound44.conf");
+    std::fs::write(
+        &conf,
+        format!(
+            "pcm.kuchipaku_test {{\n  type plug\n  slave {{\n    pcm {{ type file slave.pcm {{ type null }} \
+             file \"/dev/null\" infile \"{}\" format \"raw\" }}\n    rate 44100\n  }}\n  \
+             rate_converter \"kuchipaku_no_converter\"\n}}\n",
+            infile.display()
+        ),
+    )
+    .expect("write the ALSA configuration");
+    conf
+}
+
 #[test]
-fn a_device_without_that_rate_is_a_clear_error() {
+fn a_rate_the_device_refuses_is_a_clear_error_and_without_one_its_own_is_taken() {
     let dir = tempfile::tempdir().expect("tempdir");
     let raw = dir.path().join("in.raw");
     std::fs::write(&raw, [0u8; 64]).expect("write");
-    let conf = alsa_config(dir.path(), &raw);
-    let Some(o) = live_from_device(&conf, &["--rate", "1234", "--seconds", "0.1"]) else {
+    let conf = only_44_1_khz(dir.path(), &raw);
+    let Some(o) = live_from_device(&conf, &["--rate", "16000", "--seconds", "0.1"]) else {
         return;
     };
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
     assert!(
-        err.contains("ALSA device \"kuchipaku_test\" refused 16-bit mono at 1234 Hz"),
+        err.contains("ALSA device \"kuchipaku_test\" refused 16-bit mono at 16000 Hz"),
         "{err}"
     );
+    let o = live_from_device(&conf, &["--seconds", "0.1", "-v"]).expect("loaded before");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("44100 Hz, 1 channel"), "{}", stderr(&o));
+    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 6, "0.1 s at 60 fps");
 }

@@ -6,8 +6,8 @@ use kuchipaku::analysis::acoustic::AcousticOptions;
 use kuchipaku::analysis::calibration::Calibration;
 use kuchipaku::audio::{CaptureConfig, LIBRARY};
 use kuchipaku::live::{
-    self, DeviceSource, FileSource, JsonLines, LiveAnalyzer, Pace, Sink, Source, VmcMapping,
-    VmcSender,
+    self, DeviceSource, FileSource, JsonLines, LiveAnalyzer, LiveError, Pace, Sink, Source,
+    VmcMapping, VmcSender,
 };
 use std::path::PathBuf;
 
@@ -89,9 +89,9 @@ pub fn run(args: Args) -> Result<(), CliError> {
     {
         return Err(CliError::Usage(format!("--seconds {s} must be above 0")));
     }
-    if args.rate.is_some_and(|r| !(1000..=768_000).contains(&r)) {
+    if args.rate.is_some_and(|r| !(4000..=768_000).contains(&r)) {
         return Err(CliError::Usage(format!(
-            "--rate {} is out of range (1000 to 768000 Hz)",
+            "--rate {} is out of range (4000 to 768000 Hz)",
             args.rate.unwrap_or_default()
         )));
     }
@@ -155,7 +155,11 @@ pub fn run(args: Args) -> Result<(), CliError> {
     if let Some(v) = vmc.as_mut() {
         sinks.push(v);
     }
-    let stats = live::run(source.as_mut(), analyzer, &mut sinks, args.seconds)?;
+    let stats = match live::run(source.as_mut(), analyzer, &mut sinks, args.seconds) {
+        // The reader of the JSON lines went away (`kuchipaku live | head`): a normal end.
+        Err(LiveError::Output(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(()),
+        r => r?,
+    };
     log::info!(
         "live: {} frames from {:.2} s of input",
         stats.frames,

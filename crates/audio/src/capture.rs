@@ -84,8 +84,8 @@ impl Capture {
         let block = ((f64::from(rate) * block_s).round() as usize).max(1);
         if let Some((buffer, period)) = handle.buffer_and_period() {
             log::info!(
-                "capturing from ALSA \"{}\": {rate} Hz, {} channels, blocks of {block} frames \
-                 (device period {period}, buffer {buffer})",
+                "capturing from ALSA \"{}\": {rate} Hz, {} channel(s), blocks of {block} \
+                 frames (device period {period}, buffer {buffer})",
                 config.device,
                 handle.channels
             );
