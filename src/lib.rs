@@ -8,15 +8,16 @@
 //! - [`morph`]: a glTF face with morph targets, composed with the artist's curves
 //!   (ΔC = γ·ΔP + ΔE + ΔM) and blended on the GPU (or by the CPU twin); offscreen rendering; export.
 //! - [`viewer`]: the artist's egui app.
-//! - [`audio`]: sound in and out (ALSA, loaded at run time); [`live`] ties a microphone to the
-//!   streaming analyser and sends the weights on (JSON lines, the VMC protocol).
+//! - [`audio`]: sound in and out (ALSA, loaded at run time).
+//! - [`live`]: a microphone through the streaming analyser, the weights sent on as they are
+//!   final (JSON lines, the VMC protocol), and the measurement of its latency.
 //!
 //! See `ARCHITECTURE.md` for how they fit together.
 
 pub use kuchipaku_analysis as analysis;
 pub use kuchipaku_audio as audio;
+pub use kuchipaku_live as live;
 pub use kuchipaku_morph as morph;
 pub use kuchipaku_viewer as viewer;
 
-pub mod live;
 pub mod output;

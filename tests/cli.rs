@@ -79,6 +79,7 @@ fn help_lists_every_subcommand_with_examples() {
         "viewer",
         "phones",
         "julius-prep",
+        "live",
     ] {
         assert!(help.contains(sub), "--help lists {sub}");
         let o = run(bin().args([sub, "--help"]));

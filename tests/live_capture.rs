@@ -90,7 +90,7 @@ fn stereo_at_44_1_khz_from_a_capture_device_gives_the_offline_track() {
     let conf = alsa_config(dir.path(), &raw);
     let Some(o) = live_from_device(
         &conf,
-        &["--rate", "44100", "--channels", "2", "--seconds", "3", "-v"],
+        &["--rate", "44100", "--channels", "2", "--seconds", "3", "--fps", "60", "-v"],
     ) else {
         return;
     };
@@ -163,5 +163,5 @@ fn a_rate_the_device_refuses_is_a_clear_error_and_without_one_its_own_is_taken()
     let o = live_from_device(&conf, &["--seconds", "0.1", "-v"]).expect("loaded before");
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("44100 Hz, 1 channel"), "{}", stderr(&o));
-    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 6, "0.1 s at 60 fps");
+    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 10, "0.1 s at 100 fps");
 }

@@ -33,8 +33,9 @@ pub struct Args {
     /// ALSA capture device (`default`, `hw:1,0`, `plughw:1`, …).
     #[arg(long, default_value = "default", conflicts_with = "input")]
     pub device: String,
-    /// Ask the device for this rate (Hz) and stop if it refuses; default: the first of 48000,
-    /// 44100, 32000, 16000, 96000, 8000 that it takes.
+    /// Ask the device for this rate (Hz) and stop if it refuses; default: the first of 16000
+    /// (the analysis rate: the sound server converts), 48000, 44100, 32000, 96000, 8000 that it
+    /// takes. At 48000 kuchipaku resamples itself (a sharper filter, about 10 ms later).
     #[arg(long, conflicts_with = "input")]
     pub rate: Option<u32>,
     /// Ask the device for this many channels (they are averaged); default: mono, else what it has.
@@ -43,8 +44,9 @@ pub struct Args {
     /// Block length in milliseconds: how much audio is handed over at once.
     #[arg(long, default_value_t = 10.0)]
     pub buffer_ms: f64,
-    /// Animation frames per second.
-    #[arg(long, default_value_t = 60.0)]
+    /// Animation frames per second (100: the lowest latency; at 60 the mouth follows about
+    /// 10 ms later, see the README).
+    #[arg(long, default_value_t = 100.0)]
     pub fps: f64,
     /// Speaker calibration from `kuchipaku calibrate`.
     #[arg(long)]

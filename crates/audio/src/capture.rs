@@ -10,9 +10,10 @@
 use crate::api::{Handle, SND_PCM_STREAM_CAPTURE};
 use crate::{DEVICE, Error, Result};
 
-/// Rates tried in turn when the caller does not name one: 48 kHz is what most microphones and
-/// sound servers run at, the others what older or cheaper hardware offers.
-pub const PREFERRED_RATES: [u32; 6] = [48_000, 44_100, 32_000, 16_000, 96_000, 8_000];
+/// Rates tried in turn when the caller does not name one: 16 kHz first, the rate speech
+/// analysis runs at (the sound server, or ALSA's plug layer, converts from the hardware's rate
+/// with less delay than a resampler behind the capture adds), then what hardware offers.
+pub const PREFERRED_RATES: [u32; 6] = [16_000, 48_000, 44_100, 32_000, 96_000, 8_000];
 /// Channel counts tried in turn when the caller does not name one (a hardware device may only
 /// offer its own count).
 pub const PREFERRED_CHANNELS: [usize; 4] = [1, 2, 4, 8];

@@ -3,13 +3,13 @@
 //! framing says. Run with `--nocapture` to see the figures; `examples/live_bench.rs` prints the
 //! README's table.
 
-use kuchipaku::analysis::acoustic::AcousticOptions;
-use kuchipaku::analysis::audio::{Audio, read_audio};
-use kuchipaku::live::latency::{EVENTS, Figures, Setting, measure};
+use kuchipaku_analysis::acoustic::AcousticOptions;
+use kuchipaku_analysis::audio::{Audio, read_audio};
+use kuchipaku_live::latency::{EVENTS, Figures, Setting, measure};
 use std::path::Path;
 
 fn vowel() -> Audio {
-    read_audio(&Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/sample/calib/spk1_vowel_a.wav"))
+    read_audio(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/sample/calib/spk1_vowel_a.wav"))
         .expect("the bundled /a/")
 }
 

@@ -10,15 +10,18 @@
 //! `kuchipaku_audio::Capture`) needs a sound card.
 //!
 //! ```
-//! use kuchipaku::analysis::acoustic::AcousticOptions;
-//! use kuchipaku::live::{self, FileSource, JsonLines, LiveAnalyzer, Pace};
-//! let mut source = FileSource::open("assets/sample/spk1_s01.wav".as_ref(), 0.010, Pace::Fast)?;
+//! use kuchipaku_analysis::acoustic::AcousticOptions;
+//! use kuchipaku_live::{FileSource, JsonLines, LiveAnalyzer, Pace, Source};
+//! // A game would open a `DeviceSource` here; a file is the same blocks, as fast as they go.
+//! let wav = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/sample/spk1_s01.wav");
+//! let mut source = FileSource::open(wav.as_ref(), 0.010, Pace::Fast)?;
 //! let opts = AcousticOptions { fps: 60.0, ..AcousticOptions::default() };
 //! let analyzer = LiveAnalyzer::new(source.rate(), source.channels(), opts)?;
 //! let mut out = JsonLines::new(Vec::new());
-//! let stats = live::run(&mut source, analyzer, &mut [&mut out], None)?;
-//! assert_eq!(stats.frames, out.into_inner().split(|&b| b == b'\n').filter(|l| !l.is_empty()).count());
-//! # Ok::<(), kuchipaku::live::LiveError>(())
+//! let stats = kuchipaku_live::run(&mut source, analyzer, &mut [&mut out], None)?;
+//! let lines = out.into_inner();
+//! assert_eq!(stats.frames, lines.split(|&b| b == b'\n').filter(|l| !l.is_empty()).count());
+//! # Ok::<(), kuchipaku_live::LiveError>(())
 //! ```
 
 mod analyzer;

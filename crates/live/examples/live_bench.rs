@@ -2,16 +2,16 @@
 //!
 //! `cargo run --release --example live_bench`
 //!
-//! Latency: `kuchipaku::live::latency` (silence → vowel and vowel → silence, eight events per
+//! Latency: `kuchipaku_live::latency` (silence → vowel and vowel → silence, eight events per
 //! setting at different phases of the frame and block grids; the figure is input time in →
 //! weight out past half-way, see that module). CPU: 60 s of the bundled sample at 48 kHz stereo
 //! in 10 ms blocks through the same loop, as fast as it goes, one core, median of 5.
 
-use kuchipaku::analysis::acoustic::AcousticOptions;
-use kuchipaku::analysis::audio::{read_audio, resample};
-use kuchipaku::analysis::stream::FrameWeights;
-use kuchipaku::live::latency::{self, Figures, Setting};
-use kuchipaku::live::{self, LiveAnalyzer, LiveError, SignalSource, Sink};
+use kuchipaku_analysis::acoustic::AcousticOptions;
+use kuchipaku_analysis::audio::{read_audio, resample};
+use kuchipaku_analysis::stream::FrameWeights;
+use kuchipaku_live::latency::{self, Figures, Setting};
+use kuchipaku_live::{self as live, LiveAnalyzer, LiveError, SignalSource, Sink};
 use std::path::Path;
 use std::time::Instant;
 
@@ -26,7 +26,7 @@ impl Sink for Count {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let vowel = read_audio(&root.join("assets/sample/calib/spk1_vowel_a.wav"))?;
+    let vowel = read_audio(&root.join("../../assets/sample/calib/spk1_vowel_a.wav"))?;
     let opts = AcousticOptions::default();
     println!("| fps | block | device | onset mean / max | release mean / max | analyser (frame centre) |");
     println!("|---:|---:|---|---:|---:|---:|");
@@ -37,12 +37,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             settings.push(Setting { fps, block_s, ..d });
         }
     }
-    for rate in [44_100, 16_000] {
-        settings.push(Setting {
-            rate,
-            channels: 1,
-            ..d
-        });
+    settings.push(Setting {
+        rate: 44_100,
+        channels: 1,
+        ..d
+    });
+    for fps in [60.0, 100.0] {
+        for block_s in [0.005, 0.010] {
+            settings.push(Setting {
+                fps,
+                block_s,
+                rate: 16_000,
+                channels: 1,
+            });
+        }
     }
     for s in &settings {
         let f = latency::measure(s, &vowel, &opts)?;
@@ -62,7 +70,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
     }
 
-    let speech = read_audio(&root.join("assets/sample/spk1_s01.wav"))?;
+    let speech = read_audio(&root.join("../../assets/sample/spk1_s01.wav"))?;
     let at48 = resample(&speech.samples, speech.sample_rate, 48_000)?;
     let seconds = 60.0;
     let n = (48_000.0 * seconds) as usize;

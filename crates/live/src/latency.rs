@@ -27,12 +27,13 @@ pub struct Setting {
 }
 
 impl Default for Setting {
-    /// `kuchipaku live`'s defaults: 60 fps, 10 ms blocks, a 48 kHz stereo device.
+    /// `kuchipaku live`'s defaults: 100 fps, 10 ms blocks, the device asked for 16 kHz mono
+    /// (the analysis rate, so no resampler of kuchipaku's in the path).
     fn default() -> Self {
         Self {
-            fps: 60.0,
-            rate: 48_000,
-            channels: 2,
+            fps: 100.0,
+            rate: 16_000,
+            channels: 1,
             block_s: 0.010,
         }
     }
