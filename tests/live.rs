@@ -132,20 +132,24 @@ fn receive_all(socket: &UdpSocket) -> Vec<OscPacket> {
     out
 }
 
+/// Paced at real time, as from a microphone: with `--fast` the whole take leaves in a few
+/// milliseconds, faster than a loopback socket's receive buffer can hold, and UDP drops what
+/// does not fit (the other tests use `--fast` where a lost datagram does not matter).
 #[test]
 fn vmc_loopback_message_by_message() {
     let listener = UdpSocket::bind("127.0.0.1:0").expect("a free port");
     let port = listener.local_addr().expect("address").port();
-    let wav = sample("spk1_s01.wav");
+    let wav = sample("spk1_s05.wav");
     let target = format!("127.0.0.1:{port}");
     let rx = std::thread::spawn(move || receive_all(&listener));
     let o = run(bin()
         .arg("live")
         .arg("--input")
         .arg(&wav)
-        .args(["--fast", "--json", "--vmc", &target]));
+        .args(["--json", "--vmc", &target]));
     assert!(o.status.success(), "{}", stderr(&o));
     let frames = lines(&o);
+    assert_eq!(frames.len(), 383, "3.83 s at 100 fps");
     let packets = rx.join().expect("receiver");
     let names = ["aa", "ih", "ou", "ee", "oh"];
     assert_eq!(packets.len(), frames.len() * (names.len() + 1), "datagrams");
