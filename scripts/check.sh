@@ -12,8 +12,9 @@ quick=0
 [ "${1:-}" = "--quick" ] && quick=1
 
 # --- system packages -------------------------------------------------------------------------
-# lavapipe (Vulkan on the CPU) for headless GPU tests, the ALSA runtime library (the viewer loads
-# it at run time; one test plays a tone through ALSA's file device, no headers needed to build),
+# lavapipe (Vulkan on the CPU) for headless GPU tests, the ALSA runtime library (loaded at run
+# time; tests play a tone through ALSA's file device and capture through its file plugin, no
+# headers needed to build),
 # Xvfb and the X11 client libraries for the viewer smoke test, a C toolchain for linking
 # (binutils brings readelf), node and npm for the Khronos glTF validator.
 packages=(mesa-vulkan-drivers libvulkan1 libasound2 xvfb xauth

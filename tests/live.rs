@@ -51,7 +51,14 @@ fn offline(audio: &Path, fps: &str, extra: &[&std::ffi::OsStr], dir: &Path) -> T
     let o = run(bin()
         .arg("analyze")
         .arg(audio)
-        .args(["--no-phone-loop", "--lead-ms", "0", "--keep-level", "--fps", fps])
+        .args([
+            "--no-phone-loop",
+            "--lead-ms",
+            "0",
+            "--keep-level",
+            "--fps",
+            fps,
+        ])
         .args(extra)
         .arg("-o")
         .arg(&out));
@@ -110,10 +117,22 @@ fn file_as_live_with_a_calibration_at_30_fps_and_another_block_size() {
         .arg("live")
         .arg("--input")
         .arg(&wav)
-        .args(["--fast", "--fps", "30", "--buffer-ms", "23", "--calibration"])
+        .args([
+            "--fast",
+            "--fps",
+            "30",
+            "--buffer-ms",
+            "23",
+            "--calibration",
+        ])
         .arg(&cal));
     assert!(o.status.success(), "{}", stderr(&o));
-    let track = offline(&wav, "30", &["--calibration".as_ref(), cal.as_os_str()], dir.path());
+    let track = offline(
+        &wav,
+        "30",
+        &["--calibration".as_ref(), cal.as_os_str()],
+        dir.path(),
+    );
     assert_same(&lines(&o), &track);
 }
 

@@ -42,8 +42,14 @@ fn live_from_device(conf: &Path, args: &[&str]) -> Option<Output> {
         .output()
         .expect("the kuchipaku binary runs");
     if stderr(&o).contains("libasound.so.2 could not be loaded") {
-        let why = format!("skipped: {} (install libasound2 to run this test)", stderr(&o).trim());
-        assert!(std::env::var("CI").as_deref() != Ok("true"), "{why}, and CI must run it");
+        let why = format!(
+            "skipped: {} (install libasound2 to run this test)",
+            stderr(&o).trim()
+        );
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "{why}, and CI must run it"
+        );
         eprintln!("{why}");
         return None;
     }
@@ -53,10 +59,9 @@ fn live_from_device(conf: &Path, args: &[&str]) -> Option<Output> {
 #[test]
 fn stereo_at_44_1_khz_from_a_capture_device_gives_the_offline_track() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let speech = read_audio(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/sample/spk1_s01.wav"),
-    )
-    .expect("the bundled sample");
+    let speech =
+        read_audio(&Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/sample/spk1_s01.wav"))
+            .expect("the bundled sample");
     let rate = 44_100;
     let mut x = resample(&speech.samples, speech.sample_rate, rate).expect("resampled");
     x.resize(rate as usize * 3, 0.0);
@@ -90,7 +95,17 @@ fn stereo_at_44_1_khz_from_a_capture_device_gives_the_offline_track() {
     let conf = alsa_config(dir.path(), &raw);
     let Some(o) = live_from_device(
         &conf,
-        &["--rate", "44100", "--channels", "2", "--seconds", "3", "--fps", "60", "-v"],
+        &[
+            "--rate",
+            "44100",
+            "--channels",
+            "2",
+            "--seconds",
+            "3",
+            "--fps",
+            "60",
+            "-v",
+        ],
     ) else {
         return;
     };
@@ -109,7 +124,15 @@ fn stereo_at_44_1_khz_from_a_capture_device_gives_the_offline_track() {
     let a = bin()
         .arg("analyze")
         .arg(&wav)
-        .args(["--no-phone-loop", "--lead-ms", "0", "--keep-level", "--fps", "60", "-o"])
+        .args([
+            "--no-phone-loop",
+            "--lead-ms",
+            "0",
+            "--keep-level",
+            "--fps",
+            "60",
+            "-o",
+        ])
         .arg(&out)
         .output()
         .expect("analyze runs");
@@ -122,7 +145,10 @@ fn stereo_at_44_1_khz_from_a_capture_device_gives_the_offline_track() {
             assert!((a - b).abs() <= 1e-6, "frame {n}: {a} vs {b}");
         }
     }
-    let open = live.iter().filter(|l| l.weights()[..5].iter().any(|&w| w > 0.5)).count();
+    let open = live
+        .iter()
+        .filter(|l| l.weights()[..5].iter().any(|&w| w > 0.5))
+        .count();
     assert!(open > 30, "the speech opens the mouth ({open} frames)");
 }
 
@@ -163,5 +189,9 @@ fn a_rate_the_device_refuses_is_a_clear_error_and_without_one_its_own_is_taken()
     let o = live_from_device(&conf, &["--seconds", "0.1", "-v"]).expect("loaded before");
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("44100 Hz, 1 channel"), "{}", stderr(&o));
-    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 10, "0.1 s at 100 fps");
+    assert_eq!(
+        String::from_utf8_lossy(&o.stdout).lines().count(),
+        10,
+        "0.1 s at 100 fps"
+    );
 }

@@ -114,7 +114,11 @@ pub fn run(args: Args) -> Result<(), CliError> {
                 None if args.vmc_names == "vrm0" => VmcMapping::vrm0(),
                 None => VmcMapping::vrm1(),
             };
-            Some(VmcSender::connect(target, args.vmc_bind.as_deref(), mapping)?)
+            Some(VmcSender::connect(
+                target,
+                args.vmc_bind.as_deref(),
+                mapping,
+            )?)
         }
     };
     let mut json = (args.json || vmc.is_none()).then(|| JsonLines::new(std::io::stdout().lock()));
@@ -123,7 +127,11 @@ pub fn run(args: Args) -> Result<(), CliError> {
         Some(path) => Box::new(FileSource::open(
             path,
             block_s,
-            if args.fast { Pace::Fast } else { Pace::RealTime },
+            if args.fast {
+                Pace::Fast
+            } else {
+                Pace::RealTime
+            },
         )?),
         None => Box::new(DeviceSource::open(
             LIBRARY,

@@ -15,6 +15,8 @@ pub(crate) const SND_PCM_STREAM_PLAYBACK: c_int = 0;
 pub(crate) const SND_PCM_STREAM_CAPTURE: c_int = 1;
 pub(crate) const SND_PCM_FORMAT_S16_LE: c_int = 2;
 pub(crate) const SND_PCM_ACCESS_RW_INTERLEAVED: c_int = 3;
+/// `-EPIPE` from a read or write: an overrun or underrun.
+const EPIPE: c_long = 32;
 
 type Pcm = *mut c_void;
 type LocalErrorHandler = unsafe extern "C" fn(
@@ -262,6 +264,12 @@ impl Handle {
                     operation: "read",
                     message: "the stream ended".into(),
                 });
+            }
+            if rc == -EPIPE {
+                log::warn!(
+                    "ALSA device \"{}\": input overrun (the reader was late), samples lost",
+                    self.device
+                );
             }
             self.recover(rc, "read")?;
         }

@@ -117,7 +117,12 @@ pub fn measure(
             rec.frames
                 .iter()
                 .find(|(f, heard)| {
-                    *heard >= t && if rising { open(f) >= half } else { open(f) <= half }
+                    *heard >= t
+                        && if rising {
+                            open(f) >= half
+                        } else {
+                            open(f) <= half
+                        }
                 })
                 .map(|(_, heard)| heard - t)
         };
@@ -184,7 +189,9 @@ fn loudest(v: &[f32], len: usize) -> Vec<f32> {
     let hop = (len / 8).max(1);
     let energy = |s: &[f32]| s.iter().map(|x| x * x).sum::<f32>();
     let best = (0..=(v.len() - len) / hop)
-        .max_by(|&a, &b| energy(&v[a * hop..a * hop + len]).total_cmp(&energy(&v[b * hop..b * hop + len])))
+        .max_by(|&a, &b| {
+            energy(&v[a * hop..a * hop + len]).total_cmp(&energy(&v[b * hop..b * hop + len]))
+        })
         .unwrap_or(0);
     v[best * hop..best * hop + len].to_vec()
 }
@@ -200,7 +207,9 @@ fn looped(seg: &[f32], len: usize, rate: u32) -> Vec<f32> {
     let mut start = 0;
     while start < len {
         for (k, &s) in seg.iter().enumerate() {
-            let w = (std::f32::consts::PI * (k as f32 + 0.5) / n as f32).sin().powi(2);
+            let w = (std::f32::consts::PI * (k as f32 + 0.5) / n as f32)
+                .sin()
+                .powi(2);
             out[start + k] += w * s;
             weight[start + k] += w;
         }

@@ -144,8 +144,13 @@ mod tests {
         let opts = kuchipaku_analysis::acoustic::AcousticOptions::default();
         let analyzer = LiveAnalyzer::new(16_000, 2, opts).expect("analyser");
         let mut keep = Keep::default();
-        let e = run(&mut Vanishing { blocks: 50 }, analyzer, &mut [&mut keep], None)
-            .expect_err("the device went away");
+        let e = run(
+            &mut Vanishing { blocks: 50 },
+            analyzer,
+            &mut [&mut keep],
+            None,
+        )
+        .expect_err("the device went away");
         assert_eq!(
             e.to_string(),
             "ALSA device \"hw:9\" stopped: read failed (No such device)"
@@ -160,8 +165,13 @@ mod tests {
         let opts = kuchipaku_analysis::acoustic::AcousticOptions::default();
         let analyzer = LiveAnalyzer::new(16_000, 2, opts).expect("analyser");
         let mut keep = Keep::default();
-        let stats = run(&mut Vanishing { blocks: 500 }, analyzer, &mut [&mut keep], Some(0.255))
-            .expect("stops before the device goes away");
+        let stats = run(
+            &mut Vanishing { blocks: 500 },
+            analyzer,
+            &mut [&mut keep],
+            Some(0.255),
+        )
+        .expect("stops before the device goes away");
         assert!((stats.seconds - 0.255).abs() < 1e-9, "{}", stats.seconds);
         // ceil(0.255 · 60) frames, all flushed at the end.
         assert_eq!(stats.frames, 16);

@@ -93,7 +93,11 @@ pub struct VmcSender {
 impl VmcSender {
     /// Resolves `target` (`HOST:PORT`) and sends from `bind` (`ADDR:PORT`; `None`: any free
     /// port).
-    pub fn connect(target: &str, bind: Option<&str>, mapping: VmcMapping) -> Result<Self, LiveError> {
+    pub fn connect(
+        target: &str,
+        bind: Option<&str>,
+        mapping: VmcMapping,
+    ) -> Result<Self, LiveError> {
         let addr = resolve(target)?;
         let bind = bind.map_or_else(
             || {
@@ -109,13 +113,11 @@ impl VmcSender {
             bind: bind.clone(),
             source,
         })?;
-        socket
-            .connect(addr)
-            .map_err(|source| LiveError::VmcSend {
-                target: target.to_owned(),
-                refused: false,
-                source,
-            })?;
+        socket.connect(addr).map_err(|source| LiveError::VmcSend {
+            target: target.to_owned(),
+            refused: false,
+            source,
+        })?;
         Ok(Self {
             socket,
             target: target.to_owned(),
@@ -173,7 +175,10 @@ fn resolve(target: &str) -> Result<SocketAddr, LiveError> {
         target: target.to_owned(),
         message,
     };
-    if target.rsplit_once(':').is_none_or(|(h, p)| h.is_empty() || p.parse::<u16>().is_err()) {
+    if target
+        .rsplit_once(':')
+        .is_none_or(|(h, p)| h.is_empty() || p.parse::<u16>().is_err())
+    {
         return Err(err("not HOST:PORT (e.g. 127.0.0.1:39539)".into()));
     }
     let mut addrs = target

@@ -9,8 +9,10 @@ use kuchipaku_live::latency::{EVENTS, Figures, Setting, measure};
 use std::path::Path;
 
 fn vowel() -> Audio {
-    read_audio(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/sample/calib/spk1_vowel_a.wav"))
-        .expect("the bundled /a/")
+    read_audio(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/sample/calib/spk1_vowel_a.wav"),
+    )
+    .expect("the bundled /a/")
 }
 
 fn show(f: &Figures) {
@@ -60,8 +62,14 @@ fn latency_follows_the_block_size_and_the_frame_rate() {
         show(&f);
         Figures::mean(&f.onset_s) + Figures::mean(&f.release_s)
     };
-    let small = at(Setting { block_s: 0.005, ..d });
-    let big = at(Setting { block_s: 0.040, ..d });
+    let small = at(Setting {
+        block_s: 0.005,
+        ..d
+    });
+    let big = at(Setting {
+        block_s: 0.040,
+        ..d
+    });
     assert!(big > small + 0.010, "40 ms blocks {big} vs 5 ms {small}");
     let slow = at(Setting { fps: 24.0, ..d });
     assert!(slow > at(d) + 0.005, "24 fps is later than 60 fps: {slow}");
