@@ -1,6 +1,6 @@
 //! Live input's latency per setting and its CPU cost, printed as the README's tables.
 //!
-//! `cargo run --release --example live_bench`
+//! `cargo run --release -p kuchipaku-live --example live_bench`
 //!
 //! Latency: `kuchipaku_live::latency` (silence → vowel and vowel → silence, eight events per
 //! setting at different phases of the frame and block grids; the figure is input time in →

@@ -155,8 +155,11 @@ impl Sink for Recorder {
     }
 }
 
-/// The test signal at the setting's rate (mono) and its events `(onset, release)` in seconds.
-fn signal(setting: &Setting, vowel: &Audio) -> Result<(Vec<f32>, Vec<(f64, f64)>), LiveError> {
+/// A vowel's onset and release times (s).
+type Event = (f64, f64);
+
+/// The test signal at the setting's rate (mono) and its events.
+fn signal(setting: &Setting, vowel: &Audio) -> Result<(Vec<f32>, Vec<Event>), LiveError> {
     let rate = setting.rate;
     let v = resample(&vowel.samples, vowel.sample_rate, rate)?;
     let seg = loudest(&v, (0.08 * f64::from(rate)) as usize);
