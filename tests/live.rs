@@ -97,7 +97,32 @@ fn file_as_live_equals_the_offline_track() {
         .arg(&wav)
         .args(["--fast", "--fps", "60"]));
     assert!(o.status.success(), "{}", stderr(&o));
-    assert_same(&lines(&o), &offline(&wav, "60", &[], dir.path()));
+    let live = lines(&o);
+    assert_same(&live, &offline(&wav, "60", &[], dir.path()));
+    // Without --keep-level the offline analysis first brings the file to a standard level,
+    // which a live take cannot: the README's "differ by up to 0.87".
+    let out = dir.path().join("levelled.json");
+    let o = run(bin()
+        .arg("analyze")
+        .arg(&wav)
+        .args(["--no-phone-loop", "--lead-ms", "0", "--fps", "60", "-o"])
+        .arg(&out));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let levelled = Track::from_json(&std::fs::read_to_string(&out).expect("track")).expect("track");
+    let worst = live
+        .iter()
+        .zip(&levelled.weights)
+        .flat_map(|(l, w)| {
+            l.weights()
+                .into_iter()
+                .zip(w.iter())
+                .map(|(a, b)| (a - b).abs())
+        })
+        .fold(0f32, f32::max);
+    assert!(
+        (0.8..0.95).contains(&worst),
+        "levelled track differs by {worst}"
+    );
 }
 
 #[test]
