@@ -114,9 +114,30 @@ fn zero_runs(path: &Path) -> Result<(Vec<julius::ZeroRun>, bool)> {
     Ok((julius::find_zero_runs(&samples), false))
 }
 
+/// A track and what it was made from: the result of [`analyze_detailed`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Analysis {
+    pub track: Track,
+    /// The phones the track was timed from: the alignment file after its repairs, the
+    /// transcript aligned by the acoustic model, or the phone loop's; `None` on the spectral
+    /// path (no alignment, no transcript, phone loop off).
+    pub phones: Option<Alignment>,
+    /// Every warning of the run, one line each, in order (also sent to `log`): tolerated
+    /// alignment problems, unknown phones, marks the transcript ignored, and the aligner's
+    /// report of phones that do not fit the audio (which phone, where).
+    pub warnings: Vec<String>,
+}
+
 /// Analyses `audio_path` into a track (see the module docs). Warnings (tolerated alignment
-/// problems, unknown phones, a Julius alignment that looks shifted) go to the `log` crate.
+/// problems, unknown phones, a Julius alignment that looks shifted) go to the `log` crate;
+/// [`analyze_detailed`] returns them too, with the phones.
 pub fn analyze(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Track> {
+    analyze_detailed(audio_path, opts).map(|a| a.track)
+}
+
+/// [`analyze`], also returning the phones the track was timed from and the run's warnings: what
+/// an editor shows beside the track.
+pub fn analyze_detailed(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
     if let Some(e) = opts.max_error
         && !(e.is_finite() && e >= 0.0)
     {
@@ -148,9 +169,9 @@ pub fn analyze(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Track> {
         }
         (None, None) => None,
     };
-    let mut track = match al {
+    let mut track = match &al {
         None => shift_track(&acoustic, opts.timing.shift_ms, opts.timing.lead_ms)?,
-        Some(al) => track_from_alignment(&al, Some(&acoustic), duration, &timing)?,
+        Some(al) => track_from_alignment(al, Some(&acoustic), duration, &timing)?,
     };
     if let Some(e) = opts.max_error {
         track.keys = Some(reduce(&track, e));
@@ -168,7 +189,12 @@ pub fn analyze(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Track> {
             (None, None) => None,
         },
     };
-    Ok(track)
+    let warnings = al.as_ref().map(|a| a.warnings.clone()).unwrap_or_default();
+    Ok(Analysis {
+        track,
+        phones: al,
+        warnings,
+    })
 }
 
 /// The timing options of a run: `opts.timing` at `opts.fps`, with the character's phone map.
@@ -267,10 +293,10 @@ fn model_phones(
     let phones = match transcript {
         Some(t) => {
             let tr = kana::parse(&t.text, &t.source)?;
-            for w in &tr.warnings {
-                log::warn!("{w}");
-            }
-            recognize::align(model, audio, &tr, &AlignOptions::default(), &source)?
+            let mut aligned =
+                recognize::align(model, audio, &tr, &AlignOptions::default(), &source)?;
+            aligned.warnings.splice(0..0, tr.warnings);
+            aligned
         }
         None => recognize::recognize(model, audio, &LoopOptions::default(), &source)?,
     };

@@ -137,3 +137,58 @@ fn a_transcript_that_does_not_fit_is_an_error_or_a_warning() {
     let t = analyze(&wav, &with("まま")).expect("a short text still aligns");
     assert_eq!(t.len(), analyze(&wav, &opts()).expect("reference").len());
 }
+
+#[test]
+fn the_detailed_analysis_returns_the_aligned_phones_and_the_misfit_report() {
+    use kuchipaku_analysis::am::kana;
+    use kuchipaku_analysis::pipeline::analyze_detailed;
+    let wav = corpus_wav("spk1_s01");
+    let text = std::fs::read_to_string(wav.with_extension("txt")).expect("transcript");
+    let with = |text: &str| AnalyzeOptions {
+        transcript: Some(TranscriptText {
+            text: text.into(),
+            source: "--text".into(),
+        }),
+        ..opts()
+    };
+    let spoken = |a: &kuchipaku_analysis::pipeline::Analysis| -> Vec<String> {
+        let al = a.phones.as_ref().expect("phones");
+        al.segments
+            .iter()
+            .map(|s| s.phone.clone())
+            .filter(|p| !p.starts_with("sil") && p != "sp")
+            .collect()
+    };
+    let right = analyze_detailed(&wav, &with(&text)).expect("aligns");
+    let expected = kana::parse(&text, "--text").expect("kana");
+    assert_eq!(spoken(&right), expected.phones());
+    assert_eq!(right.track, analyze(&wav, &with(&text)).expect("same run"));
+    assert!(
+        !right.warnings.iter().any(|w| w.contains("does not fit")),
+        "{:?}",
+        right.warnings
+    );
+    // Another sentence of about the same length: aligned anyway, with the phones that do not
+    // fit named, with their times.
+    let other =
+        std::fs::read_to_string(corpus_wav("spk0_s02").with_extension("txt")).expect("transcript");
+    let wrong = analyze_detailed(&wav, &with(&other)).expect("still aligns");
+    assert_eq!(
+        spoken(&wrong),
+        kana::parse(&other, "--text").expect("kana").phones()
+    );
+    let misfit: Vec<&String> = wrong
+        .warnings
+        .iter()
+        .filter(|w| w.contains("does not fit the audio ("))
+        .collect();
+    assert!(!misfit.is_empty(), "{:?}", wrong.warnings);
+    assert!(
+        misfit
+            .iter()
+            .all(|w| w.contains("phone `") && w.contains(" s "))
+    );
+    // The phone loop's phones come back too.
+    let looped = analyze_detailed(&wav, &opts()).expect("phone loop");
+    assert!(!spoken(&looped).is_empty());
+}

@@ -32,6 +32,7 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ("Ctrl+O", "Open a project or audio file"),
     ("Home / End", "Playhead to start / end"),
     ("Left / Right", "Previous / next frame"),
+    ("Ctrl+Enter", "Align the transcript (inspector)"),
     ("F1", "This help"),
     (
         "Timeline",
@@ -120,7 +121,7 @@ pub struct ViewerApp {
     config_dir: PathBuf,
     recent: Recent,
     autosave: Autosave,
-    status: (String, bool),
+    pub(crate) status: (String, bool),
     dialog: Dialog,
     show_help: bool,
     exit: Option<ExitTimer>,
@@ -188,7 +189,7 @@ impl ViewerApp {
         (&self.status.0, self.status.1)
     }
 
-    fn info(&mut self, s: impl Into<String>) {
+    pub(crate) fn info(&mut self, s: impl Into<String>) {
         self.status = (s.into(), false);
     }
 
@@ -323,6 +324,9 @@ impl ViewerApp {
     fn relink(&mut self, kind: InputKind, path: PathBuf) {
         let before = self.doc.project.clone();
         self.doc.project.set_input(kind, Some(path));
+        if kind == InputKind::Alignment {
+            self.doc.project.phones_from = project::PhonesFrom::Alignment;
+        }
         self.commit(format!("Relink {}", kind.label()), before);
     }
 
@@ -353,17 +357,12 @@ impl ViewerApp {
     }
 
     fn after_change(&mut self) {
-        let fps_changed = self
-            .doc
-            .track
-            .as_ref()
-            .is_some_and(|t| (t.fps - self.doc.project.settings.fps).abs() > 1e-9);
         let reloaded = self.doc.sync_inputs();
         if reloaded {
             self.control.invalidate();
             self.load_playback();
-        } else if fps_changed {
-            self.doc.reanalyze();
+        } else if self.doc.needs_analysis() {
+            self.doc.reanalyze_in_background();
         }
         self.playback.set_speed(self.doc.project.settings.speed);
         self.playback.set_loop(self.doc.project.settings.loop_range);
@@ -592,6 +591,7 @@ impl ViewerApp {
     /// Draws one frame.
     pub fn ui(&mut self, ui: &mut Ui) {
         let ctx = ui.ctx().clone();
+        crate::fonts::install(&ctx);
         self.exit_timer(&ctx);
         self.measure_fps();
         // Dropped files.
@@ -607,6 +607,7 @@ impl ViewerApp {
         }
         self.handle_close(&ctx);
         self.handle_keys(&ctx);
+        self.poll_analysis(&ctx);
 
         let mut frame = egui::Frame::side_top_panel(ui.style());
         if self.cleared_to_panel_fill {
@@ -1127,22 +1128,14 @@ impl ViewerApp {
                         ui.end_row();
                     }
                 });
-                ui.label(format!(
-                    "Calibration in use: {}",
-                    self.doc.calibration.origin.describe()
-                ))
-                .on_hover_text(match &self.doc.calibration.origin {
-                    crate::source::CalibrationOrigin::Vowels(_, files) => files
-                        .iter()
-                        .map(|f| f.display().to_string())
-                        .collect::<Vec<_>>()
-                        .join("\n"),
-                    crate::source::CalibrationOrigin::File(p) => p.display().to_string(),
-                    crate::source::CalibrationOrigin::Default => {
-                        "Set one with Relink… (a kuchipaku calibrate file, or a folder of the five vowels)"
-                            .into()
-                    }
-                });
+                ui.label(self.doc.source_line())
+                    .on_hover_text(self.doc.source_details());
+            });
+        egui::CollapsingHeader::new("Transcript")
+            .default_open(true)
+            .show(ui, |ui| {
+                let action = crate::transcript_panel::show(ui, &mut self.doc);
+                self.transcript_action(action);
             });
         egui::CollapsingHeader::new("Keys")
             .default_open(true)
@@ -1418,7 +1411,7 @@ impl ViewerApp {
     }
 
     /// Numeric entry changes a value every frame of a drag: one undo step for the whole drag.
-    fn commit_merged(&mut self, label: &str, before: Project, pointer_held: bool) {
+    pub(crate) fn commit_merged(&mut self, label: &str, before: Project, pointer_held: bool) {
         if pointer_held && self.history.undo_label() == Some(label) {
             self.after_change();
             return;

@@ -1,8 +1,9 @@
 //! An open project with its inputs loaded: audio, phones, track, mapping and face. Inputs that
 //! are missing or unreadable are listed in [`Document::problems`]; the project still opens.
 
-use crate::project::{InputKind, Project};
-use crate::source::{self, AudioData, Mapping, Phone, TrackOrigin};
+use crate::project::{InputKind, PhonesFrom, Project};
+use crate::reanalysis::{self, Job, Outcome};
+use crate::source::{self, AnalysisRequest, AudioData, Mapping, Phone, PhoneSource, TrackOrigin};
 use crate::spectrogram::Spectrogram;
 use crate::waveform::Waveform;
 use kuchipaku_analysis::Track;
@@ -77,9 +78,25 @@ pub struct Document {
     pub spectrogram: Option<Spectrogram>,
     /// Bumped whenever the audio is reloaded (the spectrogram texture follows it).
     pub audio_generation: u64,
+    /// The phones the track was timed from (the phone lane): the alignment file's after its
+    /// repairs, the transcript's as aligned, or the phone loop's.
     pub phones: Vec<Phone>,
+    /// The alignment file as read.
+    pub file_phones: Vec<Phone>,
     pub track: Option<Track>,
     pub track_origin: Option<TrackOrigin>,
+    /// Where the track's phones came from (`None`: the pipeline failed, see `track_origin`).
+    pub phone_source: Option<PhoneSource>,
+    /// The analysis's warnings, one line each (phones of the transcript that do not fit the
+    /// audio, with their times).
+    pub analysis_warnings: Vec<String>,
+    /// Why the transcript could not be aligned, when the project asks for it.
+    pub transcript_error: Option<String>,
+    /// The analysis running on a worker thread, if any.
+    job: Option<Job>,
+    /// The phone choice and frame rate of the analysis last started, to see when a change
+    /// needs a new one.
+    requested: (PhonesFrom, f64),
     pub mapping: Option<Mapping>,
     pub face: Option<Arc<Face>>,
     /// Bumped whenever `face` changes, so the GPU rebuilds its mesh.
@@ -103,8 +120,14 @@ impl Document {
             spectrogram: None,
             audio_generation: 0,
             phones: Vec::new(),
+            file_phones: Vec::new(),
             track: None,
             track_origin: None,
+            phone_source: None,
+            analysis_warnings: Vec::new(),
+            transcript_error: None,
+            job: None,
+            requested: (PhonesFrom::default(), 0.0),
             mapping: None,
             face: None,
             face_generation: 0,
@@ -162,13 +185,13 @@ impl Document {
                 .push((InputKind::Audio, "no audio file set".into())),
         }
 
-        self.phones.clear();
+        self.file_phones.clear();
         if let Some(al) = p.alignment.as_deref() {
             if !al.is_file() {
                 self.problems.push(missing(InputKind::Alignment, al));
             } else {
                 match source::load_alignment(al) {
-                    Ok(ph) => self.phones = ph,
+                    Ok(ph) => self.file_phones = ph,
                     Err(e) => self.problems.push((InputKind::Alignment, e.to_string())),
                 }
             }
@@ -243,34 +266,109 @@ impl Document {
         self.reanalyze();
     }
 
-    /// Recomputes the track (after the audio, alignment, calibration or fps changed) with the
-    /// analysis pipeline; if that fails on these inputs, a simpler track from the alignment or
-    /// loudness, and a problem saying why.
+    /// The analysis the project asks for, and where its phones come from when its transcript
+    /// cannot be aligned. `None` without audio.
+    fn analysis_request(&self) -> Option<(AnalysisRequest, PhoneSource)> {
+        self.audio.as_ref()?;
+        let audio = self.project.audio.clone()?;
+        let fallback = match self.project.alignment.as_deref() {
+            Some(a) if a.is_file() && !self.file_phones.is_empty() => {
+                PhoneSource::Alignment(a.to_path_buf())
+            }
+            _ => PhoneSource::PhoneLoop,
+        };
+        let phones = match self.project.phones_from {
+            PhonesFrom::Transcript => PhoneSource::Transcript(self.project.transcript.clone()),
+            PhonesFrom::Alignment => fallback.clone(),
+        };
+        let req = AnalysisRequest {
+            audio,
+            phones,
+            calibration: self.calibration.clone(),
+            fps: self.project.settings.fps,
+        };
+        Some((req, fallback))
+    }
+
+    /// Recomputes the track (after the audio, alignment, calibration, phone source or fps
+    /// changed) with the analysis pipeline, here and now; if that fails on these inputs, a
+    /// simpler track from the alignment or loudness, and a problem saying why.
     pub fn reanalyze(&mut self) {
+        self.job = None;
+        self.requested = (self.project.phones_from, self.project.settings.fps);
+        match self.analysis_request() {
+            Some((req, fallback)) => {
+                let out = reanalysis::run(&req, &fallback);
+                self.apply(out);
+            }
+            None => self.apply(Outcome {
+                analysis: Err(String::new()),
+                transcript_error: None,
+            }),
+        }
+    }
+
+    /// [`Self::reanalyze`] on a worker thread: the current track stays until the new one is
+    /// ready ([`Self::poll_analysis`]). A run already going is abandoned.
+    pub fn reanalyze_in_background(&mut self) {
+        self.requested = (self.project.phones_from, self.project.settings.fps);
+        self.job = self
+            .analysis_request()
+            .map(|(req, fallback)| Job::spawn(req, fallback));
+    }
+
+    /// Whether the phone choice or frame rate changed since the last analysis was started.
+    pub fn needs_analysis(&self) -> bool {
+        self.requested != (self.project.phones_from, self.project.settings.fps)
+    }
+
+    /// The request of the analysis running in the background, if one is.
+    pub fn analyzing(&self) -> Option<&AnalysisRequest> {
+        self.job.as_ref().map(|j| &j.request)
+    }
+
+    /// Takes the background analysis's result when it has finished. Returns true when it did
+    /// (the track, phones and warnings are then the new ones).
+    pub fn poll_analysis(&mut self) -> bool {
+        let Some(out) = self.job.as_ref().and_then(Job::poll) else {
+            return false;
+        };
+        self.job = None;
+        self.apply(out);
+        true
+    }
+
+    /// Waits for the background analysis, if one is running, and takes its result.
+    pub fn wait_for_analysis(&mut self) -> bool {
+        let Some(job) = self.job.take() else {
+            return false;
+        };
+        self.apply(job.wait());
+        true
+    }
+
+    fn apply(&mut self, out: Outcome) {
+        const PREFIX: &str = "analysis: ";
+        self.problems.retain(|(_, m)| !m.starts_with(PREFIX));
+        self.transcript_error = out.transcript_error;
+        self.analysis_warnings.clear();
         self.track = None;
         self.track_origin = None;
-        let (Some(audio), Some(path)) = (&self.audio, self.project.audio.clone()) else {
-            return;
-        };
-        let alignment = self
-            .project
-            .alignment
-            .as_deref()
-            .filter(|a| a.is_file() && !self.phones.is_empty());
-        match source::analyze_pipeline(
-            &path,
-            alignment,
-            &self.calibration,
-            self.project.settings.fps,
-        ) {
-            Ok(t) => {
-                self.track = Some(t);
+        self.phone_source = None;
+        self.phones = self.file_phones.clone();
+        let Some(audio) = &self.audio else { return };
+        match out.analysis {
+            Ok(a) => {
+                self.track = Some(a.track);
                 self.track_origin = Some(TrackOrigin::Pipeline);
+                self.phones = a.phones;
+                self.phone_source = Some(a.source);
+                self.analysis_warnings = a.warnings;
             }
             Err(e) => {
                 self.problems.push((
                     InputKind::Audio,
-                    format!("analysis: {e}; using a simpler track"),
+                    format!("{PREFIX}{e}; using a simpler track"),
                 ));
                 let phones = (!self.phones.is_empty()).then_some(self.phones.as_slice());
                 let (t, o) = source::analyze(audio, phones, self.project.settings.fps);
@@ -278,6 +376,61 @@ impl Document {
                 self.track_origin = Some(o);
             }
         }
+    }
+
+    /// One line for the artist: where the phones come from and the calibration in use.
+    pub fn source_line(&self) -> String {
+        let phones = match (&self.phone_source, self.track_origin) {
+            (Some(PhoneSource::Alignment(p)), _) => {
+                format!("the alignment file {}", self.display_path(p))
+            }
+            (Some(PhoneSource::Transcript(_)), _) => {
+                "the transcript, aligned with the bundled model".to_string()
+            }
+            (Some(PhoneSource::PhoneLoop), _) => {
+                "the audio alone (the bundled model's phone loop)".to_string()
+            }
+            (None, Some(TrackOrigin::Alignment)) => {
+                "the alignment file as read (the analysis failed)".to_string()
+            }
+            (None, Some(_)) => "the loudness only (the analysis failed)".to_string(),
+            (None, None) => "nothing (no audio)".to_string(),
+        };
+        format!(
+            "Phones from {phones}; calibration: {}",
+            self.calibration.origin.describe()
+        )
+    }
+
+    /// The full paths behind [`Self::source_line`], for its tooltip.
+    pub fn source_details(&self) -> String {
+        let mut lines = Vec::new();
+        if let Some(PhoneSource::Alignment(p)) = &self.phone_source {
+            lines.push(format!("Alignment: {}", p.display()));
+        }
+        match &self.calibration.origin {
+            source::CalibrationOrigin::Vowels(_, files) => {
+                lines.extend(files.iter().map(|f| f.display().to_string()));
+            }
+            source::CalibrationOrigin::File(p) => lines.push(p.display().to_string()),
+            source::CalibrationOrigin::Default => lines.push(
+                "Set a calibration with Relink… (a kuchipaku calibrate file, or a folder of the \
+                 five vowels)"
+                    .into(),
+            ),
+        }
+        lines.join("\n")
+    }
+
+    /// A path as the project file holds it (relative to its folder) where it can be.
+    pub fn display_path(&self, p: &Path) -> String {
+        self.path
+            .as_deref()
+            .and_then(Path::parent)
+            .and_then(|dir| p.strip_prefix(dir).ok())
+            .unwrap_or(p)
+            .display()
+            .to_string()
     }
 
     pub fn is_dirty(&self) -> bool {

@@ -37,6 +37,10 @@ pub enum ViewerError {
     /// A mapping, face, alignment or other input file is unusable.
     #[error("{path}: {message}")]
     Input { path: PathBuf, message: String },
+    /// The transcript cannot be aligned: a character that is not kana or romaji (named, with
+    /// its position), an empty text, or a text the audio cannot hold.
+    #[error("{}", transcript_message(.0))]
+    Transcript(#[source] kuchipaku_analysis::Error),
     /// The window or GPU could not be started (no display, no adapter).
     #[error("cannot start the viewer window: {0}")]
     Window(String),
@@ -51,5 +55,19 @@ impl ViewerError {
             path: path.into(),
             source,
         }
+    }
+}
+
+/// The analysis crate's transcript messages, with an empty transcript said plainly (it has no
+/// character to point at).
+fn transcript_message(e: &kuchipaku_analysis::Error) -> String {
+    match e {
+        kuchipaku_analysis::Error::Transcript {
+            source_name,
+            position: 0,
+            message,
+            ..
+        } => format!("{source_name}: {message}: type what the line says, in kana or romaji"),
+        e => e.to_string(),
     }
 }

@@ -25,18 +25,21 @@ mod error;
 pub mod export;
 pub mod face_render;
 pub mod face_view;
+pub mod fonts;
 pub mod history;
 pub mod playback;
 pub mod project;
+pub mod reanalysis;
 pub mod recent;
 pub mod source;
 pub mod spectrogram;
 pub mod timeline;
+pub mod transcript_panel;
 pub mod waveform;
 
 pub use app::{AppConfig, ViewerApp};
 pub use error::{Result, ViewerError};
-pub use project::{Project, Settings};
+pub use project::{PhonesFrom, Project, Settings};
 
 use std::path::PathBuf;
 

@@ -18,10 +18,19 @@
 //!              "emotions": { "joy": { "keys": [], "default": 0.0 } },
 //!              "target_tweaks": {}, "control_tweaks": {} },
 //!   "settings": { "fps": 60.0, "speed": 1.0, "loop_range": null, "snap_to_frames": true,
-//!                 "autosave_interval_s": 5.0, "show_spectrogram": false }
+//!                 "autosave_interval_s": 5.0, "show_spectrogram": false },
+//!   "transcript": "ままがぱんおたべるのー sp いもーとわぼんやりみていた",
+//!   "phones_from": "transcript"
 //! }
 //! ```
 //!
+//! - `transcript` is what the line says, in kana or romaji, as typed in the inspector (absent:
+//!   none). `phones_from` is where the analysis takes its phones: `"alignment"` (the default:
+//!   the alignment file when one is set, else the audio alone) or `"transcript"` (the
+//!   transcript, aligned with the bundled acoustic model when the project opens and on
+//!   "Align"). Both are optional and left out when they have their defaults, so files without
+//!   them are version 1 as before; an older viewer ignores them and takes the alignment or the
+//!   audio.
 //! - Paths are relative to the directory holding the project file (absolute paths are kept as
 //!   they are); `/` separates components on every platform. Any path may be `null` or absent.
 //! - `version` grows when a change would make an older kuchipaku misread the file. A file with a
@@ -81,6 +90,24 @@ impl Default for Settings {
     }
 }
 
+/// Where the analysis takes its phones from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PhonesFrom {
+    /// The alignment file when one is set, else the audio alone (the acoustic model's phone
+    /// loop).
+    #[default]
+    Alignment,
+    /// The project's transcript, aligned with the bundled acoustic model.
+    Transcript,
+}
+
+impl PhonesFrom {
+    fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
 /// A project: input files (absolute or relative to the working directory once loaded) and the
 /// artist's scene.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -92,6 +119,9 @@ pub struct Project {
     pub mapping: Option<PathBuf>,
     pub scene: Scene,
     pub settings: Settings,
+    /// What the line says, in kana or romaji (empty: no transcript).
+    pub transcript: String,
+    pub phones_from: PhonesFrom,
 }
 
 /// The on-disk form: paths as strings relative to the project file.
@@ -113,6 +143,10 @@ struct ProjectFile {
     scene: Scene,
     #[serde(default)]
     settings: Settings,
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    transcript: String,
+    #[serde(default, skip_serializing_if = "PhonesFrom::is_default")]
+    phones_from: PhonesFrom,
 }
 
 /// The input files a project names, for listing what is missing.
@@ -203,6 +237,8 @@ impl Project {
             mapping: resolve(file.mapping),
             scene,
             settings: sanitize_settings(file.settings),
+            transcript: file.transcript,
+            phones_from: file.phones_from,
         })
     }
 
@@ -220,6 +256,8 @@ impl Project {
             mapping: rel(&self.mapping),
             scene: self.scene.clone(),
             settings: self.settings.clone(),
+            transcript: self.transcript.clone(),
+            phones_from: self.phones_from,
         };
         // Strings, numbers, maps and vectors only: serialisation cannot fail.
         let mut s = serde_json::to_string_pretty(&file).unwrap_or_default();
@@ -501,6 +539,49 @@ mod tests {
         // No temporary file is left behind.
         let names: Vec<_> = fs::read_dir(&dir).expect("ls").flatten().collect();
         assert_eq!(names.len(), 1);
+    }
+
+    #[test]
+    fn the_transcript_and_its_use_round_trip_and_older_files_have_none() {
+        let tmp = tempfile::tempdir().expect("tempdir");
+        let path = tmp.path().join("line.kuchipaku.json");
+        let plain = sample_project(tmp.path());
+        plain.save(&path).expect("save");
+        let text = fs::read_to_string(&path).expect("read");
+        assert!(
+            !text.contains("transcript"),
+            "defaults are left out: {text}"
+        );
+        assert_eq!(
+            Project::load(&path).expect("load").phones_from,
+            PhonesFrom::Alignment
+        );
+        let p = Project {
+            transcript: "ままが ぱんを\nたべる".into(),
+            phones_from: PhonesFrom::Transcript,
+            ..plain
+        };
+        p.save(&path).expect("save");
+        let text = fs::read_to_string(&path).expect("read");
+        assert!(text.contains("\"phones_from\": \"transcript\""), "{text}");
+        assert!(text.contains("\"version\": 1"), "{text}");
+        let back = Project::load(&path).expect("load");
+        assert_eq!(back.transcript, p.transcript);
+        assert_eq!(back.phones_from, PhonesFrom::Transcript);
+        // A version-1 file written before transcripts existed.
+        let old = Project::from_json(
+            r#"{"format":"kuchipaku-project","version":1,"audio":"a.wav","alignment":"a.lab"}"#,
+            &path,
+        )
+        .expect("old file");
+        assert_eq!(old.transcript, "");
+        assert_eq!(old.phones_from, PhonesFrom::Alignment);
+        let bad = Project::from_json(
+            r#"{"format":"kuchipaku-project","version":1,"phones_from":"guess"}"#,
+            &path,
+        )
+        .expect_err("unknown source");
+        assert!(bad.to_string().contains("guess"), "{bad}");
     }
 
     #[test]

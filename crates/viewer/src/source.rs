@@ -6,7 +6,7 @@ use crate::error::{Result, ViewerError};
 use kuchipaku_analysis::Track;
 use kuchipaku_morph::Scene;
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// Mono audio for playback and the waveform.
@@ -232,28 +232,110 @@ pub fn load_calibration(path: &Path) -> Result<CalibrationInUse> {
     })
 }
 
-/// The track `kuchipaku analyze` makes for these inputs (same pipeline and options).
-pub fn analyze_pipeline(
-    audio: &Path,
-    alignment: Option<&Path>,
-    calibration: &CalibrationInUse,
-    fps: f64,
-) -> Result<Track> {
+/// Where a track's phones came from (the line the inspector shows names it).
+#[derive(Debug, Clone, PartialEq)]
+pub enum PhoneSource {
+    /// An alignment file.
+    Alignment(PathBuf),
+    /// This transcript, aligned with the bundled acoustic model.
+    Transcript(String),
+    /// The audio alone: the bundled acoustic model's phone loop.
+    PhoneLoop,
+}
+
+/// One run of the analysis pipeline, with everything it reads copied out of the document so
+/// that it can run on another thread.
+#[derive(Debug, Clone)]
+pub struct AnalysisRequest {
+    pub audio: PathBuf,
+    pub phones: PhoneSource,
+    pub calibration: CalibrationInUse,
+    pub fps: f64,
+}
+
+/// What the pipeline made: the track, the phones it was timed from, and its warnings.
+#[derive(Debug, Clone)]
+pub struct Analysis {
+    pub track: Track,
+    pub phones: Vec<Phone>,
+    pub source: PhoneSource,
+    /// One line each, without the audio's path (the aligner's phones that do not fit, with
+    /// their times; tolerated alignment problems).
+    pub warnings: Vec<String>,
+}
+
+/// The name transcript errors give their source (`transcript: character 3 …`).
+pub const TRANSCRIPT_SOURCE: &str = "transcript";
+
+/// The track `kuchipaku analyze` makes for these inputs (same pipeline and options;
+/// `--alignment`, `--text` or neither), with its phones and warnings.
+pub fn analyze_pipeline(req: &AnalysisRequest) -> Result<Analysis> {
+    let calibration = &req.calibration;
     let calibration_path = match &calibration.origin {
         CalibrationOrigin::Default => None,
         CalibrationOrigin::File(p) | CalibrationOrigin::Vowels(p, _) => Some(p.clone()),
     };
+    let (alignment, transcript) = match &req.phones {
+        PhoneSource::Alignment(p) => (Some(p.clone()), None),
+        PhoneSource::Transcript(text) => (
+            None,
+            Some(kuchipaku_analysis::pipeline::TranscriptText {
+                text: text.clone(),
+                source: TRANSCRIPT_SOURCE.into(),
+            }),
+        ),
+        PhoneSource::PhoneLoop => (None, None),
+    };
     let opts = kuchipaku_analysis::pipeline::AnalyzeOptions {
-        fps,
+        fps: req.fps,
         calibration: calibration.calibration.clone(),
         calibration_path,
-        alignment: alignment.map(Path::to_path_buf),
+        alignment,
+        transcript,
         ..Default::default()
     };
-    kuchipaku_analysis::pipeline::analyze(audio, &opts).map_err(|e| ViewerError::Audio {
-        path: audio.to_path_buf(),
-        message: strip_path(&e.to_string(), audio),
+    let audio = req.audio.as_path();
+    let a = kuchipaku_analysis::pipeline::analyze_detailed(audio, &opts).map_err(|e| match e {
+        kuchipaku_analysis::Error::Transcript { .. } => ViewerError::Transcript(e),
+        kuchipaku_analysis::Error::Mismatch { .. } if transcript_given(&req.phones) => {
+            ViewerError::Transcript(e)
+        }
+        e => ViewerError::Audio {
+            path: audio.to_path_buf(),
+            message: strip_path(&e.to_string(), audio),
+        },
+    })?;
+    let phones = a
+        .phones
+        .map(|al| {
+            al.segments
+                .into_iter()
+                .map(|s| Phone {
+                    start: s.start,
+                    end: s.end,
+                    label: s.phone,
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    Ok(Analysis {
+        track: a.track,
+        phones,
+        source: req.phones.clone(),
+        warnings: a.warnings.iter().map(|w| strip_path(w, audio)).collect(),
     })
+}
+
+fn transcript_given(p: &PhoneSource) -> bool {
+    matches!(p, PhoneSource::Transcript(_))
+}
+
+/// Reads a transcript as the aligner will (kana or romaji → the model's phones), so a kanji or
+/// an empty text is reported at once, before any work on the audio.
+pub fn check_transcript(text: &str) -> Result<Vec<String>> {
+    let t = kuchipaku_analysis::am::kana::parse(text, TRANSCRIPT_SOURCE)
+        .map_err(ViewerError::Transcript)?;
+    Ok(t.phones().into_iter().map(str::to_string).collect())
 }
 
 /// A simple track when the pipeline fails on these inputs: each vowel phone of the alignment
