@@ -394,7 +394,13 @@ impl Document {
                 "the alignment file as read (the analysis failed)".to_string()
             }
             (None, Some(_)) => "the loudness only (the analysis failed)".to_string(),
-            (None, None) => "nothing (no audio)".to_string(),
+            (None, None) => match &self.project.alignment {
+                Some(p) if !self.file_phones.is_empty() => format!(
+                    "the alignment file {} as read (no audio to analyse)",
+                    self.display_path(p)
+                ),
+                _ => "nowhere yet (no audio to analyse)".to_string(),
+            },
         };
         format!(
             "Phones from {phones}; calibration: {}",

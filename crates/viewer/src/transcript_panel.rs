@@ -121,8 +121,11 @@ impl crate::app::ViewerApp {
     /// text is reported at once, and the phones stay as they were.
     pub fn align(&mut self) {
         let text = self.doc.project.transcript.clone();
-        if let Err(e) = crate::source::check_transcript(&text) {
-            let e = e.to_string();
+        let checked = match self.doc.audio {
+            None => Err("no audio to align the transcript with (relink the audio)".to_string()),
+            Some(_) => crate::source::check_transcript(&text).map_err(|e| e.to_string()),
+        };
+        if let Err(e) = checked {
             self.doc.transcript_error = Some(e.clone());
             self.status = (e, true);
             return;
