@@ -268,6 +268,20 @@ fn a_transcript_of_another_sentence_is_aligned_with_a_warning() {
     // The warnings are listed in the inspector.
     let first = app.doc.analysis_warnings[0].clone();
     assert_eq!(h.get_all_by_label(&first).count(), 1);
+
+    // Back to the alignment file: its phones, no warnings, and the text is kept.
+    h.get_by_label("Use the alignment file").click();
+    h.run_steps(2);
+    settle(&mut h);
+    let app = h.state();
+    assert_eq!(app.doc.project.phones_from, PhonesFrom::Alignment);
+    assert!(matches!(
+        app.doc.phone_source,
+        Some(PhoneSource::Alignment(_))
+    ));
+    assert!(app.doc.analysis_warnings.is_empty());
+    assert_eq!(app.doc.project.transcript, OTHER_TEXT);
+    assert!(h.query_by_label(&first).is_none(), "the warnings are gone");
 }
 
 #[test]
