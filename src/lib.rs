@@ -7,12 +7,15 @@
 //!   alignment files from forced aligners; speaker calibration; keyframe reduction.
 //! - [`morph`]: a glTF face with morph targets, composed with the artist's curves
 //!   (ΔC = γ·ΔP + ΔE + ΔM) and blended on the GPU (or by the CPU twin); offscreen rendering; export.
+//! - [`runtime`]: what a game embeds: weights per frame from a track or live audio, with the
+//!   artist's curves from the project file (whose format it owns).
 //! - [`viewer`]: the artist's egui app.
 //!
 //! See `ARCHITECTURE.md` for how they fit together.
 
 pub use kuchipaku_analysis as analysis;
 pub use kuchipaku_morph as morph;
+pub use kuchipaku_runtime as runtime;
 pub use kuchipaku_viewer as viewer;
 
 pub mod output;

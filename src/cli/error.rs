@@ -9,6 +9,8 @@ pub enum CliError {
     #[error(transparent)]
     Morph(#[from] kuchipaku::morph::Error),
     #[error(transparent)]
+    Runtime(#[from] kuchipaku::runtime::Error),
+    #[error(transparent)]
     Viewer(#[from] kuchipaku::viewer::ViewerError),
     #[error("{path}: {source}")]
     Io {

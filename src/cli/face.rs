@@ -50,7 +50,7 @@ impl FaceArgs {
         let track = Track::from_json(&text)
             .map_err(|e| CliError::Usage(format!("{}: {e}", self.track.display())))?;
         let scene = match &self.project {
-            Some(p) => kuchipaku::viewer::project::Project::load(p)?.scene,
+            Some(p) => kuchipaku::runtime::Project::load(p)?.scene,
             None => Scene::default(),
         };
         // The same rig the viewer builds for this face and mapping, so the point indices the

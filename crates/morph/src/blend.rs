@@ -51,6 +51,7 @@ impl BlendedMesh {
             .collect()
     }
 
+    #[cfg(feature = "gpu")]
     pub(crate) fn from_gpu_vertices(v: &[GpuVertex]) -> Self {
         Self {
             positions: v.iter().map(|v| v.position).collect(),

@@ -15,15 +15,240 @@
 //!    pushes the lips through each other).
 
 use crate::character::Character;
+use crate::error::{Error, Result};
 use crate::face::{Face, Override};
 use crate::scene::Scene;
 use std::collections::BTreeMap;
 
-fn binary(character: &Character, name: &str, v: f32) -> f32 {
-    if character.binary.contains(name) {
-        if v > 0.5 { 1.0 } else { 0.0 }
-    } else {
-        v
+/// One α column: the targets its shape moves, resolved to indices.
+#[derive(Debug, Clone, Default, PartialEq)]
+struct ShapeSlot {
+    /// The character knows this shape (unknown shapes neither move targets nor count as speech).
+    known: bool,
+    binary: bool,
+    targets: Vec<(usize, f32)>,
+}
+
+/// One β entry: its targets (with whether a mouth shape also uses each) and its VRM rules.
+#[derive(Debug, Clone, Default, PartialEq)]
+struct EmotionSlot {
+    binary: bool,
+    mouth_override: Option<Override>,
+    targets: Vec<(usize, f32, bool)>,
+}
+
+/// The composition with every name resolved to an index once, so that composing a frame is
+/// arithmetic on slices: no lookups, no allocation. [`target_weights`] and [`frame_weights`]
+/// build one per call; a game builds one when the line starts (`kuchipaku-runtime` does).
+///
+/// The three name lists fix the order of the inputs of [`compose`](Self::compose): `alpha[i]`
+/// is the weight of `shapes[i]` (a track's columns), `beta[j]` of `emotions[j]`, `tweaks[t]`
+/// the offset on target (or alias) `tweaks[t]`. Names the character or the face does not know
+/// are kept as slots that do nothing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Composition {
+    targets: usize,
+    shapes: Vec<ShapeSlot>,
+    emotions: Vec<EmotionSlot>,
+    tweaks: Vec<Vec<(usize, f32)>>,
+    /// `(mouthClose, jawOpen)` on an ARKit face (rule 6).
+    close_under_jaw: Option<(usize, usize)>,
+    emotion_mouth_gain: f32,
+}
+
+impl Composition {
+    /// Resolves `character`'s mapping against a face whose morph targets are `target_names`
+    /// (in the face's order; a repeated name means its last index).
+    pub fn new<T, S, E, W>(
+        character: &Character,
+        target_names: &[T],
+        shapes: &[S],
+        emotions: &[E],
+        tweaks: &[W],
+    ) -> Self
+    where
+        T: AsRef<str>,
+        S: AsRef<str>,
+        E: AsRef<str>,
+        W: AsRef<str>,
+    {
+        let index: BTreeMap<&str, usize> = target_names
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.as_ref(), i))
+            .collect();
+        let resolve = |set: &crate::character::TargetSet| -> Vec<(usize, f32)> {
+            set.iter()
+                .filter_map(|(t, &m)| index.get(t.as_str()).map(|&k| (k, m)))
+                .collect()
+        };
+        let shapes = shapes
+            .iter()
+            .map(|name| {
+                let name = name.as_ref();
+                let set = character.mouth_shapes.get(name);
+                ShapeSlot {
+                    known: set.is_some(),
+                    binary: character.binary.contains(name),
+                    targets: set.map(resolve).unwrap_or_default(),
+                }
+            })
+            .collect();
+        let mouth_targets = character.mouth_targets();
+        let emotions = emotions
+            .iter()
+            .map(|name| {
+                let name = name.as_ref();
+                EmotionSlot {
+                    binary: character.binary.contains(name),
+                    mouth_override: character.mouth_override.get(name).copied(),
+                    targets: character
+                        .emotions
+                        .get(name)
+                        .into_iter()
+                        .flatten()
+                        .filter_map(|(t, &e)| {
+                            let &k = index.get(t.as_str())?;
+                            Some((k, e, mouth_targets.contains(t.as_str())))
+                        })
+                        .collect(),
+                }
+            })
+            .collect();
+        let tweaks = tweaks
+            .iter()
+            .map(|name| {
+                let name = name.as_ref();
+                match index.get(name) {
+                    Some(&k) => vec![(k, 1.0)],
+                    None => character
+                        .target_aliases
+                        .get(name)
+                        .map(resolve)
+                        .unwrap_or_default(),
+                }
+            })
+            .collect();
+        let close_under_jaw = index
+            .get("mouthClose")
+            .copied()
+            .zip(index.get("jawOpen").copied());
+        Self {
+            targets: target_names.len(),
+            shapes,
+            emotions,
+            tweaks,
+            close_under_jaw,
+            emotion_mouth_gain: character.emotion_mouth_gain.clamp(0.0, 1.0),
+        }
+    }
+
+    /// How many weights [`compose`](Self::compose) writes: one per target of the face.
+    pub fn target_count(&self) -> usize {
+        self.targets
+    }
+
+    /// How many morph targets any mouth shape, emotion or tweak of this composition moves.
+    pub fn driven_target_count(&self) -> usize {
+        let mut driven = vec![false; self.targets];
+        let shapes = self.shapes.iter().flat_map(|s| s.targets.iter().map(|t| t.0));
+        let emotions = self.emotions.iter().flat_map(|e| e.targets.iter().map(|t| t.0));
+        let tweaks = self.tweaks.iter().flat_map(|t| t.iter().map(|t| t.0));
+        for k in shapes.chain(emotions).chain(tweaks) {
+            driven[k] = true;
+        }
+        driven.iter().filter(|&&d| d).count()
+    }
+
+    /// Writes the target weights of one frame into `out[..target_count()]`, each in [0, 1].
+    /// `alpha`, `beta` and `tweaks` follow the name lists given to [`new`](Self::new) (missing
+    /// trailing entries count as absent, extra ones are ignored); non-finite inputs count as 0.
+    /// Allocates nothing.
+    pub fn compose(
+        &self,
+        alpha: &[f32],
+        gamma: f32,
+        beta: &[f32],
+        tweaks: &[f32],
+        out: &mut [f32],
+    ) -> Result<()> {
+        let have = out.len();
+        let w = out.get_mut(..self.targets).ok_or(Error::BufferTooSmall {
+            need: self.targets,
+            have,
+        })?;
+        let finite = |x: f32| if x.is_finite() { x } else { 0.0 };
+        let snap = |binary: bool, v: f32| {
+            if !binary {
+                v
+            } else if v > 0.5 {
+                1.0
+            } else {
+                0.0
+            }
+        };
+        let gamma = finite(gamma);
+
+        // Rule 1: VRM overrides.
+        let mut block = false;
+        let mut blend_sum = 0.0f32;
+        for (e, &b) in self.emotions.iter().zip(beta) {
+            let b = snap(e.binary, finite(b)).clamp(0.0, 1.0);
+            match e.mouth_override {
+                Some(Override::Block) if b > 0.0 => block = true,
+                Some(Override::Blend) => blend_sum += b,
+                _ => {}
+            }
+        }
+        let mouth_factor = if block {
+            0.0
+        } else {
+            1.0 - blend_sum.clamp(0.0, 1.0)
+        };
+
+        w.fill(0.0);
+        let mut speaking = 0.0f32;
+        for (shape, &a) in self.shapes.iter().zip(alpha) {
+            if !shape.known {
+                continue;
+            }
+            let a = snap(shape.binary, finite(a));
+            speaking += a;
+            for &(k, m) in &shape.targets {
+                w[k] += gamma * a * m;
+            }
+        }
+        let speaking = (gamma * speaking * mouth_factor).clamp(0.0, 1.0);
+
+        // Rule 2: emotions yield on the mouth targets while speaking.
+        let yield_gain = 1.0 - speaking * (1.0 - self.emotion_mouth_gain);
+        for x in w.iter_mut() {
+            *x *= mouth_factor;
+        }
+        for (e, &b) in self.emotions.iter().zip(beta) {
+            let b = snap(e.binary, finite(b));
+            for &(k, weight, mouth) in &e.targets {
+                let g = if mouth { yield_gain } else { 1.0 };
+                w[k] += b * weight * g;
+            }
+        }
+
+        // Rule 4: tweaks, by name or alias.
+        for (set, &dm) in self.tweaks.iter().zip(tweaks) {
+            let dm = finite(dm);
+            for &(k, f) in set {
+                w[k] += dm * f;
+            }
+        }
+
+        // Rule 5 and 6.
+        for x in w.iter_mut() {
+            *x = finite(*x).clamp(0.0, 1.0);
+        }
+        if let Some((close, jaw)) = self.close_under_jaw {
+            w[close] = w[close].min(w[jaw]);
+        }
+        Ok(())
     }
 }
 
@@ -31,6 +256,8 @@ fn binary(character: &Character, name: &str, v: f32) -> f32 {
 /// ignored; extra entries of the longer of `shapes`/`alpha` are ignored). Emotions and tweaks
 /// naming nothing in the face are ignored. The result has one weight per `target_names` entry,
 /// each in [0, 1]. Non-finite inputs count as 0.
+///
+/// This resolves every name on each call; per frame in a game, build a [`Composition`] once.
 pub fn target_weights(
     character: &Character,
     target_names: &[String],
@@ -40,90 +267,15 @@ pub fn target_weights(
     emotions: &[(&str, f32)],
     tweaks: &BTreeMap<String, f32>,
 ) -> Vec<f32> {
-    let finite = |x: f32| if x.is_finite() { x } else { 0.0 };
-    let gamma = finite(gamma);
-    let index: BTreeMap<&str, usize> = target_names
-        .iter()
-        .enumerate()
-        .map(|(i, n)| (n.as_str(), i))
-        .collect();
-    let n = target_names.len();
-
-    // Rule 1: VRM overrides.
-    let mut block = false;
-    let mut blend_sum = 0.0f32;
-    for &(name, beta) in emotions {
-        let beta = binary(character, name, finite(beta)).clamp(0.0, 1.0);
-        match character.mouth_override.get(name) {
-            Some(Override::Block) if beta > 0.0 => block = true,
-            Some(Override::Blend) => blend_sum += beta,
-            _ => {}
-        }
-    }
-    let mouth_factor = if block {
-        0.0
-    } else {
-        1.0 - blend_sum.clamp(0.0, 1.0)
-    };
-
-    let mut viseme = vec![0.0f32; n];
-    let mut speaking = 0.0f32;
-    for (shape, &a) in shapes.iter().zip(alpha) {
-        let Some(set) = character.mouth_shapes.get(shape) else {
-            continue;
-        };
-        let a = binary(character, shape, finite(a));
-        speaking += a;
-        for (target, &m) in set {
-            if let Some(&k) = index.get(target.as_str()) {
-                viseme[k] += gamma * a * m;
-            }
-        }
-    }
-    let speaking = (gamma * speaking * mouth_factor).clamp(0.0, 1.0);
-
-    // Rule 2: emotions yield on the mouth targets while speaking.
-    let mouth_targets = character.mouth_targets();
-    let yield_gain = 1.0 - speaking * (1.0 - character.emotion_mouth_gain.clamp(0.0, 1.0));
-    let mut w: Vec<f32> = viseme.iter().map(|v| v * mouth_factor).collect();
-    for &(name, beta) in emotions {
-        let Some(set) = character.emotions.get(name) else {
-            continue;
-        };
-        let beta = binary(character, name, finite(beta));
-        for (target, &e) in set {
-            if let Some(&k) = index.get(target.as_str()) {
-                let g = if mouth_targets.contains(target.as_str()) {
-                    yield_gain
-                } else {
-                    1.0
-                };
-                w[k] += beta * e * g;
-            }
-        }
-    }
-
-    // Rule 4: tweaks, by name or alias.
-    for (name, &dm) in tweaks {
-        let dm = finite(dm);
-        if let Some(&k) = index.get(name.as_str()) {
-            w[k] += dm;
-        } else if let Some(set) = character.target_aliases.get(name) {
-            for (target, &f) in set {
-                if let Some(&k) = index.get(target.as_str()) {
-                    w[k] += dm * f;
-                }
-            }
-        }
-    }
-
-    // Rule 5 and 6.
-    for x in &mut w {
-        *x = finite(*x).clamp(0.0, 1.0);
-    }
-    if let (Some(&close), Some(&jaw)) = (index.get("mouthClose"), index.get("jawOpen")) {
-        w[close] = w[close].min(w[jaw]);
-    }
+    let emotion_names: Vec<&str> = emotions.iter().map(|e| e.0).collect();
+    let beta: Vec<f32> = emotions.iter().map(|e| e.1).collect();
+    let tweak_names: Vec<&String> = tweaks.keys().collect();
+    let dm: Vec<f32> = tweaks.values().copied().collect();
+    let composition =
+        Composition::new(character, target_names, shapes, &emotion_names, &tweak_names);
+    let mut w = vec![0.0; target_names.len()];
+    // `w` has exactly one entry per target, so the only error cannot happen.
+    let _ = composition.compose(alpha, gamma, &beta, &dm, &mut w);
     w
 }
 

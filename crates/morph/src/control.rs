@@ -12,12 +12,16 @@ use crate::blend::BlendedMesh;
 use crate::character::Character;
 use crate::error::{Error, Result};
 use crate::face::Face;
+#[cfg(feature = "gpu")]
 use crate::gpu::{GpuBlender, dispatch_size};
 use crate::scene::Scene;
+#[cfg(feature = "gpu")]
 use bytemuck::{Pod, Zeroable};
+#[cfg(feature = "gpu")]
 use wgpu::util::DeviceExt;
 
 /// WGSL source of the control-point kernel.
+#[cfg(feature = "gpu")]
 pub const CONTROL_WGSL: &str = include_str!("control.wgsl");
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -372,6 +376,16 @@ fn lip_rig(face: &Face, targets: &[usize]) -> Result<ControlRig> {
     ))
 }
 
+/// Control-point offsets ΔM_j per frame and the rig they move: the second half of ΔM, after the
+/// target-weight tweaks that are already in the weights.
+#[derive(Debug, Clone, Copy)]
+pub struct ControlFrames<'a> {
+    pub rig: &'a ControlRig,
+    /// One offset per control point for every frame rendered or exported.
+    pub offsets: &'a [Vec<[f32; 3]>],
+}
+
+#[cfg(feature = "gpu")]
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 struct Params {
@@ -381,6 +395,7 @@ struct Params {
 }
 
 /// The rig on the GPU, applied to a [`GpuBlender`]'s output after each blend.
+#[cfg(feature = "gpu")]
 pub struct GpuControl {
     device: wgpu::Device,
     queue: wgpu::Queue,
@@ -391,6 +406,7 @@ pub struct GpuControl {
     groups: (u32, u32),
 }
 
+#[cfg(feature = "gpu")]
 impl GpuControl {
     pub fn new(
         device: &wgpu::Device,

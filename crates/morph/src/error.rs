@@ -32,16 +32,23 @@ pub enum Error {
     WeightCount { expected: usize, got: usize },
     #[error("weight {index} is {value}, weights must be finite")]
     BadWeight { index: usize, value: f32 },
+    /// An output slice shorter than the weights to write into it.
+    #[error("output buffer holds {have} weights, {need} are needed (one per morph target)")]
+    BufferTooSmall { need: usize, have: usize },
     #[error("{0}")]
     Mapping(String),
+    #[cfg(feature = "gpu")]
     #[error(
         "no GPU adapter found ({0}). For headless/CI use install lavapipe: `apt-get install mesa-vulkan-drivers libvulkan1` and run with WGPU_BACKEND=vulkan"
     )]
     NoAdapter(String),
+    #[cfg(feature = "gpu")]
     #[error("GPU device request failed: {0}")]
     Device(#[from] wgpu::RequestDeviceError),
+    #[cfg(feature = "gpu")]
     #[error("GPU error: {0}")]
     Gpu(String),
+    #[cfg(feature = "gpu")]
     #[error("{path}: image: {source}")]
     Image {
         path: PathBuf,

@@ -16,11 +16,10 @@
 //! point indices, reach and curves themselves stay in the project file: the glTF carries
 //! their effect, not the rig.
 
-use crate::control::ControlRig;
+use crate::control::{ControlFrames, ControlRig};
 use crate::document::Document;
 use crate::error::{Error, Result};
 use crate::face::Face;
-use crate::render::ControlFrames;
 use serde_json::{Value, json};
 use std::io::Write;
 use std::path::Path;

@@ -520,14 +520,8 @@ pub fn render_frames_with(
     render_frames_controlled(ctx, face, weights_per_frame, None, opts)
 }
 
-/// Control-point offsets ΔM_j per frame and the rig they move: the second half of ΔM, after the
-/// target-weight tweaks that are already in the weights.
-#[derive(Debug, Clone, Copy)]
-pub struct ControlFrames<'a> {
-    pub rig: &'a ControlRig,
-    /// One offset per control point for every frame rendered or exported.
-    pub offsets: &'a [Vec<[f32; 3]>],
-}
+// Lives in `control` so that export has it without the GPU.
+pub use crate::control::ControlFrames;
 
 /// [`render_frames_with`] with the control points moved by their offsets each frame (GPU
 /// kernel, or [`ControlRig::apply`] on the CPU path).

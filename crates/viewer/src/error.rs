@@ -15,22 +15,9 @@ pub enum ViewerError {
         #[source]
         source: std::io::Error,
     },
-    /// The project file is not valid JSON or not a kuchipaku project.
-    #[error("{path}: not a valid kuchipaku project: {message}")]
-    ProjectFormat { path: PathBuf, message: String },
-    /// The project was written by a newer kuchipaku; it is never overwritten.
-    #[error(
-        "{path}: project version {found} is newer than this kuchipaku understands (up to {supported}); \
-         it was opened read-only and will not be overwritten"
-    )]
-    FutureVersion {
-        path: PathBuf,
-        found: u32,
-        supported: u32,
-    },
-    /// The project on disk must not be written (future version, or opened read-only).
-    #[error("{path}: refusing to overwrite a project this kuchipaku cannot read")]
-    ReadOnly { path: PathBuf },
+    /// The project file: unreadable, not a project, from a newer kuchipaku, or read-only.
+    #[error(transparent)]
+    Project(#[from] kuchipaku_runtime::Error),
     /// Audio could not be read or decoded.
     #[error("{path}: cannot use audio: {message}")]
     Audio { path: PathBuf, message: String },

@@ -1,14 +1,16 @@
-//! A "game" that owns its window, wgpu device and vertex buffer, and uses kuchipaku's morph on
-//! that buffer every frame: the mouth cycles through あ い う え お ん.
+//! A "game" that owns its window, wgpu device and vertex buffer, and uses kuchipaku on that
+//! buffer every frame: the bundled face says the sample line (`assets/sample/spk1_s01`), in a
+//! loop, silently (the clock stands in for the game's audio clock).
 //!
-//! `cargo run -p kuchipaku-example-embed --release [-- path/to/face.glb path/to/mapping.json]`
+//! `cargo run -p kuchipaku-example-embed --release [-- face.glb mapping.json track.json]`
 //!
-//! The integration is four calls: `Face::load`, `Character::load`, `GpuBlender::with_output_buffer`
-//! once, then per frame `compose::target_weights` and `GpuBlender::encode` into the game's own
-//! command encoder, before the game's render pass reads the buffer.
+//! The integration: `Lipsync::new(face.target_names(), mapping).play(track)` and
+//! `GpuBlender::with_output_buffer` once, then per frame `TrackPlayer::write(audio_clock, &mut
+//! weights)` (no allocation) and `GpuBlender::encode` into the game's own command encoder,
+//! before the game's render pass reads the buffer.
 
-use kuchipaku_morph::{Camera, Character, Face, GpuBlender, compose};
-use std::collections::BTreeMap;
+use kuchipaku_morph::{Camera, Character, Face, GpuBlender};
+use kuchipaku_runtime::{Lipsync, TrackPlayer, load_track};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
@@ -17,8 +19,6 @@ use winit::application::ApplicationHandler;
 use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, EventLoop};
 use winit::window::{Window, WindowId};
-
-const SHAPES: [&str; 6] = ["a", "i", "u", "e", "o", "m_b_p"];
 
 struct Gpu {
     window: Arc<Window>,
@@ -39,7 +39,9 @@ struct Gpu {
 
 struct App {
     face: Face,
-    character: Character,
+    /// The line being said, and the weights it writes each frame (sized once).
+    line: TrackPlayer,
+    weights: Vec<f32>,
     start: Instant,
     gpu: Option<Gpu>,
     error: Option<String>,
@@ -185,32 +187,15 @@ impl App {
         })
     }
 
-    /// α for the current time: each mouth shape in turn, cross-fading.
-    fn alpha(&self) -> Vec<f32> {
-        let t = self.start.elapsed().as_secs_f32() * 2.0;
-        let i = t.floor() as usize % SHAPES.len();
-        let f = t.fract();
-        let mut a = vec![0.0; SHAPES.len()];
-        a[i] = 1.0 - f;
-        a[(i + 1) % SHAPES.len()] = f;
-        a
-    }
-
     fn frame(&mut self) -> Result<(), String> {
-        let shapes: Vec<String> = SHAPES.map(String::from).to_vec();
-        let alpha = self.alpha();
         let Some(gpu) = self.gpu.as_mut() else {
             return Ok(());
         };
-        let weights = compose::target_weights(
-            &self.character,
-            self.face.target_names(),
-            &shapes,
-            &alpha,
-            1.0,
-            &[],
-            &BTreeMap::new(),
-        );
+        let audio_clock = self.start.elapsed().as_secs_f64() % self.line.duration().max(0.1);
+        self.line
+            .write(audio_clock, &mut self.weights)
+            .map_err(|e| e.to_string())?;
+        let weights = &self.weights;
         let frame = match gpu.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(f)
             | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
@@ -228,7 +213,7 @@ impl App {
         let mut enc = gpu.device.create_command_encoder(&Default::default());
         // kuchipaku's compute pass goes into the game's encoder, before the game's render pass.
         gpu.blender
-            .encode(&mut enc, &weights)
+            .encode(&mut enc, weights)
             .map_err(|e| e.to_string())?;
         {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -311,16 +296,18 @@ impl ApplicationHandler for App {
 
 fn main() {
     env_logger::init();
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/face");
-    let mut args = std::env::args_os().skip(1);
-    let face_path = args
-        .next()
-        .map_or_else(|| root.join("ict_face_arkit.glb"), PathBuf::from);
-    let map_path = args
-        .next()
-        .map_or_else(|| root.join("ict_face_arkit.mapping.json"), PathBuf::from);
-    let loaded = Face::load(&face_path).and_then(|f| Ok((f, Character::load(&map_path)?)));
-    let (face, character) = match loaded {
+    let assets = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets");
+    let mut args = std::env::args_os().skip(1).map(PathBuf::from);
+    let mut arg = |default: &str| args.next().unwrap_or_else(|| assets.join(default));
+    let (face_path, map_path) = (arg("face/ict_face_arkit.glb"), arg("face/ict_face_arkit.mapping.json"));
+    let track_path = arg("sample/spk1_s01.track.json");
+    let loaded = (|| -> kuchipaku_runtime::Result<(Face, TrackPlayer)> {
+        let face = Face::load(&face_path)?;
+        let lipsync = Lipsync::new(face.target_names(), Character::load(&map_path)?);
+        let line = lipsync.play(load_track(&track_path)?)?;
+        Ok((face, line))
+    })();
+    let (face, line) = match loaded {
         Ok(x) => x,
         Err(e) => {
             eprintln!("{e}");
@@ -329,7 +316,8 @@ fn main() {
     };
     let mut app = App {
         face,
-        character,
+        weights: vec![0.0; line.target_count()],
+        line,
         start: Instant::now(),
         gpu: None,
         error: None,
