@@ -54,6 +54,15 @@ if [ $quick -eq 0 ]; then
   cargo fmt --all -- --check
   echo "check: cargo clippy"
   cargo clippy --workspace --all-targets --locked -- -D warnings
+  # A game embeds the runtime on its own wgpu (or none): morph without its `gpu` feature must
+  # build, and nothing under the runtime may pull wgpu in.
+  echo "check: kuchipaku-runtime without wgpu"
+  cargo check -p kuchipaku-runtime --all-targets --locked
+  if cargo tree -p kuchipaku-runtime -e normal --locked --prefix none | grep -qE '^wgpu'; then
+    echo "check: kuchipaku-runtime depends on wgpu:" >&2
+    cargo tree -p kuchipaku-runtime -e normal --locked -i wgpu >&2
+    exit 1
+  fi
 fi
 
 # The Khronos glTF validator (npm package gltf-validator) checks kuchipaku's animation export

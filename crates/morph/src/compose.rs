@@ -151,8 +151,14 @@ impl Composition {
     /// How many morph targets any mouth shape, emotion or tweak of this composition moves.
     pub fn driven_target_count(&self) -> usize {
         let mut driven = vec![false; self.targets];
-        let shapes = self.shapes.iter().flat_map(|s| s.targets.iter().map(|t| t.0));
-        let emotions = self.emotions.iter().flat_map(|e| e.targets.iter().map(|t| t.0));
+        let shapes = self
+            .shapes
+            .iter()
+            .flat_map(|s| s.targets.iter().map(|t| t.0));
+        let emotions = self
+            .emotions
+            .iter()
+            .flat_map(|e| e.targets.iter().map(|t| t.0));
         let tweaks = self.tweaks.iter().flat_map(|t| t.iter().map(|t| t.0));
         for k in shapes.chain(emotions).chain(tweaks) {
             driven[k] = true;
@@ -271,8 +277,13 @@ pub fn target_weights(
     let beta: Vec<f32> = emotions.iter().map(|e| e.1).collect();
     let tweak_names: Vec<&String> = tweaks.keys().collect();
     let dm: Vec<f32> = tweaks.values().copied().collect();
-    let composition =
-        Composition::new(character, target_names, shapes, &emotion_names, &tweak_names);
+    let composition = Composition::new(
+        character,
+        target_names,
+        shapes,
+        &emotion_names,
+        &tweak_names,
+    );
     let mut w = vec![0.0; target_names.len()];
     // `w` has exactly one entry per target, so the only error cannot happen.
     let _ = composition.compose(alpha, gamma, &beta, &dm, &mut w);

@@ -70,7 +70,6 @@ pub use face::{Bounds, Face, Override, Primitive, SparseDeltas, Target, VrmExpre
 pub use gpu::{Context, GpuBlender};
 #[cfg(feature = "gpu")]
 pub use render::{
-    Camera, DrawList, MeshBuffers, RenderOptions, Renderer, render_frames,
-    render_frames_controlled,
+    Camera, DrawList, MeshBuffers, RenderOptions, Renderer, render_frames, render_frames_controlled,
 };
 pub use scene::Scene;

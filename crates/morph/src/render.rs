@@ -1,7 +1,7 @@
 //! Offscreen rendering of a (deformed) face: lit, depth-tested, MSAA 4×, read back as an image.
 
 use crate::blend::{BlendedMesh, GpuVertex};
-use crate::control::{ControlRig, GpuControl};
+use crate::control::GpuControl;
 use crate::cpu::CpuBlender;
 use crate::error::{Error, Result};
 use crate::face::{Bounds, Face};
@@ -524,7 +524,7 @@ pub fn render_frames_with(
 pub use crate::control::ControlFrames;
 
 /// [`render_frames_with`] with the control points moved by their offsets each frame (GPU
-/// kernel, or [`ControlRig::apply`] on the CPU path).
+/// kernel, or [`ControlRig::apply`](crate::ControlRig::apply) on the CPU path).
 pub fn render_frames_controlled(
     ctx: &Context,
     face: &Face,

@@ -38,9 +38,15 @@ fn bench(c: &mut Criterion) {
         gamma: keyed(&[(0.0, 0.8), (1.0, 1.2), (2.0, 1.0)]),
         ..Scene::default()
     };
-    scene.emotions.insert("joy".into(), keyed(&[(0.5, 0.0), (1.5, 0.7)]));
-    scene.target_tweaks.insert("jawOpen".into(), keyed(&[(0.0, 0.0), (1.0, 0.1)]));
-    scene.target_tweaks.insert("browInnerUp".into(), Curve::constant(0.2));
+    scene
+        .emotions
+        .insert("joy".into(), keyed(&[(0.5, 0.0), (1.5, 0.7)]));
+    scene
+        .target_tweaks
+        .insert("jawOpen".into(), keyed(&[(0.0, 0.0), (1.0, 0.1)]));
+    scene
+        .target_tweaks
+        .insert("browInnerUp".into(), Curve::constant(0.2));
     let lipsync = Lipsync::new(&names, character.clone()).with_scene(scene.clone());
     let mut line = lipsync.play(track.clone()).expect("player");
     let mut out = vec![0.0f32; names.len()];
@@ -51,7 +57,8 @@ fn bench(c: &mut Criterion) {
     g.bench_function("TrackPlayer::write", |b| {
         b.iter(|| {
             frame = (frame + 1) % 997;
-            line.write(f64::from(frame) * step, &mut out).expect("write");
+            line.write(f64::from(frame) * step, &mut out)
+                .expect("write");
             black_box(&out);
         });
     });

@@ -66,7 +66,11 @@ impl Convention {
     /// ICT, ARKit (an ICT face also has ARKit's `jawOpen`).
     pub fn detect<S: AsRef<str>>(target_names: &[S]) -> Option<Self> {
         let has = |n: &str| target_names.iter().any(|t| t.as_ref() == n);
-        let has_ci = |n: &str| target_names.iter().any(|t| t.as_ref().eq_ignore_ascii_case(n));
+        let has_ci = |n: &str| {
+            target_names
+                .iter()
+                .any(|t| t.as_ref().eq_ignore_ascii_case(n))
+        };
         if VRM1[..5].iter().all(|(_, v)| has(v)) {
             Some(Self::Vrm1)
         } else if VRM0[..5].iter().all(|(_, v)| has_ci(v)) {
@@ -197,7 +201,10 @@ mod tests {
         assert_eq!(Convention::detect(&ict), Some(Convention::Ict));
         assert_eq!(Convention::detect(&["Key 1", "Key 2"]), None);
         let e = character_for(&["Key 1"]).expect_err("unknown").to_string();
-        assert!(e.contains("1 morph targets") && e.contains("mapping file"), "{e}");
+        assert!(
+            e.contains("1 morph targets") && e.contains("mapping file"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -205,11 +212,17 @@ mod tests {
         let vrm0 = ["A", "I", "U", "E", "O", "Joy", "Angry"];
         let c = Convention::Vrm0.character(&vrm0);
         assert_eq!(c.mouth_shapes["a"], TargetSet::from([("A".into(), 1.0)]));
-        assert_eq!(c.emotions["anger"], TargetSet::from([("Angry".into(), 1.0)]));
+        assert_eq!(
+            c.emotions["anger"],
+            TargetSet::from([("Angry".into(), 1.0)])
+        );
         assert!(!c.mouth_shapes.contains_key("m_b_p"));
         let c = Convention::Vrm1.character(&["aa", "ih", "ou", "ee", "oh", "surprised"]);
         assert_eq!(c.mouth_shapes["o"], TargetSet::from([("oh".into(), 1.0)]));
-        assert_eq!(c.emotions["surprise"], TargetSet::from([("surprised".into(), 1.0)]));
+        assert_eq!(
+            c.emotions["surprise"],
+            TargetSet::from([("surprised".into(), 1.0)])
+        );
         assert!(!c.emotions.contains_key("joy"), "no happy on this face");
     }
 
@@ -219,7 +232,10 @@ mod tests {
         let c = arkit(&ict);
         let a = &c.mouth_shapes["a"];
         assert_eq!(a["jawOpen"], ict.mouth_shapes["a"]["jawOpen"]);
-        assert_eq!(a["mouthLowerDownLeft"], ict.mouth_shapes["a"]["mouthLowerDown_L"]);
+        assert_eq!(
+            a["mouthLowerDownLeft"],
+            ict.mouth_shapes["a"]["mouthLowerDown_L"]
+        );
         assert!(!a.contains_key("mouthLowerDown_L"));
         // browInnerUp drives both ICT halves: the mean of the two.
         let joy = &ict.emotions["joy"];

@@ -37,10 +37,10 @@
 //! never a torn one. The viewer autosaves the same JSON to [`recovery_path`] every few seconds
 //! while there are unsaved edits; reopening a project whose recovery file is newer offers it.
 
+use crate::atomic::write_atomic;
 use crate::error::{Error, Result};
 use kuchipaku_morph::Scene;
 use serde::{Deserialize, Serialize};
-use crate::atomic::write_atomic;
 use std::fs;
 use std::path::{Component, Path, PathBuf};
 

@@ -85,10 +85,16 @@ fn write_allocates_nothing_over_many_frames() {
         gamma: keyed(&[(0.0, 0.8), (1.0, 1.2), (2.0, 1.0)]),
         ..Scene::default()
     };
-    scene.emotions.insert("joy".into(), keyed(&[(0.5, 0.0), (1.5, 0.7)]));
-    scene.target_tweaks.insert("jawOpen".into(), keyed(&[(0.0, 0.0), (1.0, 0.1)]));
+    scene
+        .emotions
+        .insert("joy".into(), keyed(&[(0.5, 0.0), (1.5, 0.7)]));
+    scene
+        .target_tweaks
+        .insert("jawOpen".into(), keyed(&[(0.0, 0.0), (1.0, 0.1)]));
     // An ARKit alias of two ICT targets.
-    scene.target_tweaks.insert("cheekPuff".into(), Curve::constant(0.2));
+    scene
+        .target_tweaks
+        .insert("cheekPuff".into(), Curve::constant(0.2));
     let lipsync = Lipsync::new(face.target_names(), mapping).with_scene(scene);
     let track = load_track(&assets().join("sample/spk1_s01.track.json")).expect("track");
     let mut line = lipsync.play(track).expect("player");
@@ -104,7 +110,10 @@ fn write_allocates_nothing_over_many_frames() {
             widest = widest.max(weights[jaw]);
         }
     });
-    assert_eq!(n, 0, "{n} allocations in {frames} frames of TrackPlayer::write");
+    assert_eq!(
+        n, 0,
+        "{n} allocations in {frames} frames of TrackPlayer::write"
+    );
     assert!(widest > 0.3, "the line opens the jaw: {widest}");
 
     let opts = AcousticOptions {
@@ -113,14 +122,16 @@ fn write_allocates_nothing_over_many_frames() {
     };
     let analyzer = StreamAnalyzer::new(16_000, opts).expect("analyser");
     let mut live = lipsync.live(analyzer).expect("live");
-    let tone: Vec<f32> = (0..16_000)
-        .map(|i| 0.3 * (i as f32 * 0.05).sin())
-        .collect();
+    let tone: Vec<f32> = (0..16_000).map(|i| 0.3 * (i as f32 * 0.05).sin()).collect();
     assert!(live.push(&tone) > 0, "a second of audio gives frames");
     let n = allocations(|| {
         for f in 0..frames {
-            live.write(f64::from(f) / 60.0, &mut weights).expect("write");
+            live.write(f64::from(f) / 60.0, &mut weights)
+                .expect("write");
         }
     });
-    assert_eq!(n, 0, "{n} allocations in {frames} frames of LivePlayer::write");
+    assert_eq!(
+        n, 0,
+        "{n} allocations in {frames} frames of LivePlayer::write"
+    );
 }

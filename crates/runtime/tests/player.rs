@@ -104,7 +104,12 @@ fn vrm_and_arkit_faces_need_no_mapping_file() {
     assert!((out[0] - track.weight(frame, "a")).abs() < 1e-6, "{out:?}");
 
     // ARKit names: the bundled mapping renamed, so an ARKit face opens as the ICT face does.
-    let arkit = ["jawOpen", "mouthClose", "mouthSmileLeft", "mouthLowerDownLeft"];
+    let arkit = [
+        "jawOpen",
+        "mouthClose",
+        "mouthSmileLeft",
+        "mouthLowerDownLeft",
+    ];
     let mut line = Lipsync::for_targets(&arkit)
         .expect("ARKit")
         .play(track.clone())

@@ -299,7 +299,10 @@ fn main() {
     let assets = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets");
     let mut args = std::env::args_os().skip(1).map(PathBuf::from);
     let mut arg = |default: &str| args.next().unwrap_or_else(|| assets.join(default));
-    let (face_path, map_path) = (arg("face/ict_face_arkit.glb"), arg("face/ict_face_arkit.mapping.json"));
+    let (face_path, map_path) = (
+        arg("face/ict_face_arkit.glb"),
+        arg("face/ict_face_arkit.mapping.json"),
+    );
     let track_path = arg("sample/spk1_s01.track.json");
     let loaded = (|| -> kuchipaku_runtime::Result<(Face, TrackPlayer)> {
         let face = Face::load(&face_path)?;
