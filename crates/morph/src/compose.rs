@@ -418,6 +418,40 @@ mod tests {
     const DEFAULT_GAIN: f32 = crate::character::DEFAULT_EMOTION_MOUTH_GAIN;
 
     #[test]
+    fn one_composition_serves_every_frame_as_target_weights_does() {
+        let mut c = character();
+        c.mouth_override.insert("joy".into(), Override::Blend);
+        let tweak_names = ["browUp"];
+        let comp = Composition::new(&c, &names(), &shapes(), &["joy"], &tweak_names);
+        assert_eq!(comp.target_count(), 5);
+        assert_eq!(comp.driven_target_count(), 5);
+        let mut out = [9.0f32; 6];
+        for f in 0..50u8 {
+            let x = f32::from(f) / 50.0;
+            let alpha = [x, 1.0 - x];
+            let (gamma, beta, dm) = (0.5 + x, 0.8 * x, 0.3 - x);
+            comp.compose(&alpha, gamma, &[beta], &[dm], &mut out)
+                .expect("fits");
+            let tweaks = BTreeMap::from([("browUp".to_owned(), dm)]);
+            let w = target_weights(&c, &names(), &shapes(), &alpha, gamma, &[("joy", beta)], &tweaks);
+            assert_eq!(&out[..5], w.as_slice(), "frame {f}");
+            assert_eq!(out[5], 9.0, "past the targets is left alone");
+        }
+    }
+
+    #[test]
+    fn a_short_output_is_buffer_too_small() {
+        let comp = Composition::new(&character(), &names(), &shapes(), &[""; 0], &[""; 0]);
+        let err = comp
+            .compose(&[1.0, 0.0], 1.0, &[], &[], &mut [0.0; 4])
+            .expect_err("4 < 5");
+        assert!(
+            matches!(err, Error::BufferTooSmall { need: 5, have: 4 }),
+            "{err}"
+        );
+    }
+
+    #[test]
     fn clamps_and_keeps_mouth_close_under_jaw_open() {
         let c = character();
         let w = target_weights(
