@@ -433,7 +433,15 @@ mod tests {
             comp.compose(&alpha, gamma, &[beta], &[dm], &mut out)
                 .expect("fits");
             let tweaks = BTreeMap::from([("browUp".to_owned(), dm)]);
-            let w = target_weights(&c, &names(), &shapes(), &alpha, gamma, &[("joy", beta)], &tweaks);
+            let w = target_weights(
+                &c,
+                &names(),
+                &shapes(),
+                &alpha,
+                gamma,
+                &[("joy", beta)],
+                &tweaks,
+            );
             assert_eq!(&out[..5], w.as_slice(), "frame {f}");
             assert_eq!(out[5], 9.0, "past the targets is left alone");
         }
