@@ -3,6 +3,7 @@
 use crate::blend::{self, BlendedMesh, GpuVertex};
 use crate::error::{Error, Result};
 use crate::face::Face;
+use crate::render::{self, DrawList, Geometry};
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
@@ -187,6 +188,7 @@ pub struct GpuBlender {
     ranges: wgpu::Buffer,
     out: wgpu::Buffer,
     index: wgpu::Buffer,
+    draws: DrawList,
     accumulate: wgpu::ComputePipeline,
     resolve: wgpu::ComputePipeline,
     accumulate_bg: wgpu::BindGroup,
@@ -335,17 +337,7 @@ impl GpuBlender {
         // One uniform per pass: their dispatch row widths differ.
         let params = uniform("kuchipaku accumulate params");
         let resolve_params = uniform("kuchipaku resolve params");
-        let indices: Vec<u32> = face
-            .primitives
-            .iter()
-            .flat_map(|p| p.indices.iter().copied())
-            .chain(std::iter::once(0))
-            .collect();
-        let index = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("kuchipaku indices"),
-            contents: bytemuck::cast_slice(&indices),
-            usage: wgpu::BufferUsages::INDEX,
-        });
+        let index = render::index_buffer(device, face, wgpu::BufferUsages::INDEX);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("kuchipaku blend.wgsl"),
             source: wgpu::ShaderSource::Wgsl(BLEND_WGSL.into()),
@@ -399,6 +391,7 @@ impl GpuBlender {
             ranges,
             out,
             index,
+            draws: DrawList::from_face(face),
             accumulate,
             resolve,
             accumulate_bg,
@@ -571,6 +564,16 @@ impl GpuBlender {
 
     pub fn face(&self) -> &Face {
         &self.face
+    }
+
+    /// What the renderer draws: [`GpuBlender::vertex_buffer`], [`GpuBlender::index_buffer`]
+    /// and one draw per primitive.
+    pub fn geometry(&self) -> Geometry<'_> {
+        Geometry {
+            vertices: &self.out,
+            indices: &self.index,
+            draws: &self.draws,
+        }
     }
 
     /// Deltas dispatched by the last blend.

@@ -1,8 +1,8 @@
 //! # kuchipaku-morph
 //!
 //! Turns per-frame weights into a deformed face: glTF morph targets and control points, blended
-//! on the GPU with wgpu (WGSL compute) and by a CPU twin with the same arithmetic; an offscreen
-//! renderer; glTF animation export.
+//! on the GPU with wgpu (WGSL compute) and by a CPU twin with the same arithmetic; a lit
+//! renderer that draws into a caller's texture or offscreen to an image; glTF animation export.
 //!
 //! Per frame, the method's `ΔC(t) = γ(t)·ΔP(t) + ΔE(t) + ΔM(t)` is composed in target-weight
 //! space ([`compose`]) and applied as `v = base + Σ_k w_k·Δ_k` ([`GpuBlender`], [`CpuBlender`]);
@@ -50,7 +50,7 @@ pub use export::{write_animated_gltf, write_animated_gltf_controlled};
 pub use face::{Bounds, Face, Override, Primitive, SparseDeltas, Target, VrmExpression};
 pub use gpu::{Context, GpuBlender};
 pub use render::{
-    Camera, ControlFrames, DrawList, MeshBuffers, RenderOptions, Renderer, render_frames,
-    render_frames_controlled,
+    Camera, ControlFrames, DrawList, FrameRenderer, Geometry, GpuPose, MeshBuffers, Offscreen,
+    RenderOptions, Renderer, render_frames, render_frames_controlled,
 };
 pub use scene::Scene;

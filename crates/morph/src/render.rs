@@ -1,79 +1,58 @@
-//! Offscreen rendering of a (deformed) face: lit, depth-tested, MSAA 4×, read back as an image.
+//! The face renderer: one lit pass (two lights that follow the camera, ambient, a touch of
+//! specular; depth-tested, MSAA 4×) drawing deformed vertices into a caller's texture from a
+//! caller's command encoder — a game's frame, the viewer's egui texture — or offscreen into an
+//! image ([`Offscreen`], the CLI and the viewer's PNG export).
+//!
+//! ```no_run
+//! # fn frame(device: &wgpu::Device, queue: &wgpu::Queue, texture: &wgpu::Texture,
+//! #          face: &kuchipaku_morph::Face, weights: &[f32]) -> kuchipaku_morph::Result<()> {
+//! use kuchipaku_morph::{Camera, GpuBlender, Renderer};
+//! let mut blender = GpuBlender::new(device, queue, face)?;
+//! let mut renderer = Renderer::new(device, queue, texture.format());
+//! let camera = Camera::front(&face.bounds, 1.0);
+//! let mut encoder = device.create_command_encoder(&Default::default());
+//! blender.encode(&mut encoder, weights)?;
+//! renderer.encode(&mut encoder, texture, blender.geometry(), &camera)?;
+//! queue.submit([encoder.finish()]);
+//! # Ok(()) }
+//! ```
+
+mod camera;
+mod offscreen;
+mod pose;
+
+pub use camera::Camera;
+pub use offscreen::{
+    ControlFrames, FrameRenderer, Offscreen, RenderOptions, contact_sheet, render_frames,
+    render_frames_controlled, render_frames_with,
+};
+pub use pose::GpuPose;
 
 use crate::blend::{BlendedMesh, GpuVertex};
-use crate::control::{ControlRig, GpuControl};
-use crate::cpu::CpuBlender;
 use crate::error::{Error, Result};
-use crate::face::{Bounds, Face};
-use crate::gpu::{Context, GpuBlender};
+use crate::face::Face;
+use crate::gpu::GpuBlender;
 use bytemuck::{Pod, Zeroable};
-use glam::{Mat4, Vec3};
-use image::RgbaImage;
+use glam::{Mat3, Mat4, Vec3};
 use wgpu::util::DeviceExt;
 
 /// WGSL source of the renderer.
 pub const RENDER_WGSL: &str = include_str!("render.wgsl");
 
-const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// WebGPU guarantees 4× MSAA for these formats, so every adapter (lavapipe included) has it.
 pub const SAMPLES: u32 = 4;
 const MAX_MATERIALS: usize = 64;
+/// The default background (linear RGB): a blue-grey the skin reads well against.
+pub const BACKGROUND: [f64; 4] = [0.12, 0.13, 0.16, 1.0];
 
-/// A perspective camera.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Camera {
-    pub eye: [f32; 3],
-    pub target: [f32; 3],
-    pub up: [f32; 3],
-    pub fov_y_degrees: f32,
-    pub near: f32,
-    pub far: f32,
-}
-
-impl Camera {
-    /// Front view (looking down −Z, +Y up, the glTF convention for faces) framing `bounds`;
-    /// `zoom` > 1 moves closer.
-    pub fn front(bounds: &Bounds, zoom: f32) -> Self {
-        Self::front_at(bounds, bounds.center(), zoom)
-    }
-
-    /// Front view of `bounds` centred on `focus` (e.g. the mouth) with `zoom`.
-    pub fn front_at(bounds: &Bounds, focus: [f32; 3], zoom: f32) -> Self {
-        let fov: f32 = 30.0;
-        let s = bounds.size();
-        let half = 0.5 * s[0].max(s[1]).max(1e-6) * 1.1;
-        let zoom = if zoom.is_finite() && zoom > 0.0 {
-            zoom
-        } else {
-            1.0
-        };
-        // Distance from the front of the bounds, so zooming in gets close to the surface
-        // rather than to the middle of the head.
-        let dist = half / (fov.to_radians() * 0.5).tan() / zoom;
-        let eye = [focus[0], focus[1], bounds.max[2] + dist];
-        let depth = dist + 2.0 * s[2].max(half);
-        Self {
-            eye,
-            target: focus,
-            up: [0.0, 1.0, 0.0],
-            fov_y_degrees: fov,
-            near: (depth * 1e-3).max(1e-5),
-            far: depth * 4.0,
-        }
-    }
-
-    fn view_proj(&self, aspect: f32) -> Mat4 {
-        let view = Mat4::look_at_rh(
-            Vec3::from(self.eye),
-            Vec3::from(self.target),
-            Vec3::from(self.up),
-        );
-        let proj =
-            Mat4::perspective_rh(self.fov_y_degrees.to_radians(), aspect, self.near, self.far);
-        proj * view
-    }
-}
+/// Lights in view space (x right, y up, z towards the viewer): they turn with the camera, so an
+/// orbiting view stays lit. Seen from [`Camera::front`] view space is world space.
+const KEY_DIR: [f32; 3] = [0.45, -0.35, -0.8];
+const KEY_COLOR: [f32; 4] = [0.85, 0.82, 0.78, 0.0];
+const FILL_DIR: [f32; 3] = [-0.6, 0.1, -0.5];
+const FILL_COLOR: [f32; 4] = [0.3, 0.33, 0.4, 0.0];
+const AMBIENT: [f32; 4] = [0.18, 0.18, 0.2, 0.0];
 
 /// What to draw: one indexed draw per primitive, its base colour, and the model transform.
 #[derive(Debug, Clone)]
@@ -87,6 +66,7 @@ pub struct Draw {
     pub first_index: u32,
     pub index_count: u32,
     pub base_vertex: i32,
+    /// glTF base colour factor (linear RGB).
     pub color: [f32; 4],
 }
 
@@ -115,10 +95,20 @@ impl DrawList {
     }
 }
 
+/// Buffers the lit pass draws: [`GpuVertex`] vertices, u32 indices and the draws over them
+/// ([`GpuBlender::geometry`], [`MeshBuffers::geometry`], or a game's own).
+#[derive(Clone, Copy)]
+pub struct Geometry<'a> {
+    pub vertices: &'a wgpu::Buffer,
+    pub indices: &'a wgpu::Buffer,
+    pub draws: &'a DrawList,
+}
+
 /// Vertex and index buffers for drawing a CPU blend (the GPU blender has its own).
 pub struct MeshBuffers {
     pub vertices: wgpu::Buffer,
     pub indices: wgpu::Buffer,
+    pub draws: DrawList,
 }
 
 impl MeshBuffers {
@@ -129,39 +119,59 @@ impl MeshBuffers {
             .zip(face.base_normals())
             .map(|(p, n)| GpuVertex::new(p, n))
             .collect();
-        let indices: Vec<u32> = face
-            .primitives
-            .iter()
-            .flat_map(|p| p.indices.iter().copied())
-            .chain(std::iter::once(0))
-            .collect();
         Self {
             vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("kuchipaku cpu vertices"),
                 contents: bytemuck::cast_slice(&verts),
                 usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
             }),
-            indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("kuchipaku cpu indices"),
-                contents: bytemuck::cast_slice(&indices),
-                usage: wgpu::BufferUsages::INDEX,
-            }),
+            indices: index_buffer(device, face, wgpu::BufferUsages::INDEX),
+            draws: DrawList::from_face(face),
         }
     }
 
     /// Uploads a blend result (it must come from the same face).
     pub fn upload(&self, queue: &wgpu::Queue, mesh: &BlendedMesh) -> Result<()> {
         let v = mesh.to_gpu_vertices();
-        if (v.len() * std::mem::size_of::<GpuVertex>()) as u64 != self.vertices.size() {
+        let stride = std::mem::size_of::<GpuVertex>();
+        if (v.len() * stride) as u64 != self.vertices.size() {
             return Err(Error::Input(format!(
                 "blended mesh has {} vertices, the buffers were made for {}",
                 v.len(),
-                self.vertices.size() / 32
+                self.vertices.size() / stride as u64
             )));
         }
         queue.write_buffer(&self.vertices, 0, bytemuck::cast_slice(&v));
         Ok(())
     }
+
+    pub fn geometry(&self) -> Geometry<'_> {
+        Geometry {
+            vertices: &self.vertices,
+            indices: &self.indices,
+            draws: &self.draws,
+        }
+    }
+}
+
+/// All primitives' indices, concatenated (local to each primitive, see [`DrawList`]).
+pub(crate) fn index_buffer(
+    device: &wgpu::Device,
+    face: &Face,
+    usage: wgpu::BufferUsages,
+) -> wgpu::Buffer {
+    let indices: Vec<u32> = face
+        .primitives
+        .iter()
+        .flat_map(|p| p.indices.iter().copied())
+        // wgpu rejects an empty buffer; a face without triangles still gets one.
+        .chain(std::iter::once(0))
+        .collect();
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("kuchipaku indices"),
+        contents: bytemuck::cast_slice(&indices),
+        usage,
+    })
 }
 
 #[repr(C)]
@@ -179,38 +189,63 @@ struct Globals {
     colors: [[f32; 4]; MAX_MATERIALS],
 }
 
-/// An offscreen renderer of a fixed size.
+impl Globals {
+    fn new(draws: &DrawList, camera: &Camera, aspect: f32) -> Self {
+        let model = Mat4::from_cols_array(&draws.model);
+        let mut colors = [[1.0f32; 4]; MAX_MATERIALS];
+        for (c, d) in colors.iter_mut().zip(&draws.draws) {
+            *c = d.color;
+        }
+        // The view's rotation is orthonormal: its transpose takes view-space directions to
+        // world space (exactly, for the front view, whose rotation is the identity).
+        let to_world_rotation = Mat3::from_mat4(camera.view()).transpose();
+        let to_world = |d: [f32; 3]| {
+            (to_world_rotation * Vec3::from(d))
+                .normalize()
+                .extend(0.0)
+                .to_array()
+        };
+        Self {
+            view_proj: camera.view_proj(aspect).to_cols_array(),
+            model: model.to_cols_array(),
+            // Normals follow the inverse transpose, so non-uniform scale keeps them normal.
+            normal_matrix: model.inverse().transpose().to_cols_array(),
+            key_dir: to_world(KEY_DIR),
+            key_color: KEY_COLOR,
+            fill_dir: to_world(FILL_DIR),
+            fill_color: FILL_COLOR,
+            ambient: AMBIENT,
+            eye: [camera.eye[0], camera.eye[1], camera.eye[2], 1.0],
+            colors,
+        }
+    }
+}
+
+/// Multisampled colour and depth the pass draws into before resolving into the caller's texture.
+struct Attachments {
+    size: [u32; 2],
+    msaa: wgpu::TextureView,
+    depth: wgpu::TextureView,
+}
+
+/// The lit pass, for one colour format. It owns its multisampled colour and depth buffers
+/// (resized to follow the target) and resolves into the caller's single-sample texture.
 pub struct Renderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
-    width: u32,
-    height: u32,
+    format: wgpu::TextureFormat,
     pipeline: wgpu::RenderPipeline,
     globals: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
-    msaa: wgpu::TextureView,
-    depth: wgpu::TextureView,
-    resolve: wgpu::Texture,
-    resolve_view: wgpu::TextureView,
-    readback: wgpu::Buffer,
-    padded_row: u32,
-    /// Background colour (linear RGB).
+    attachments: Option<Attachments>,
+    /// Background the target is cleared to (linear RGB).
     pub background: [f64; 4],
 }
 
 impl Renderer {
-    pub fn new(
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        width: u32,
-        height: u32,
-    ) -> Result<Self> {
-        let max = device.limits().max_texture_dimension_2d;
-        if width == 0 || height == 0 || width > max || height > max {
-            return Err(Error::Input(format!(
-                "render size {width}×{height} is not within 1..={max}"
-            )));
-        }
+    /// A renderer drawing into textures of `format`. The shader writes linear colour: give an
+    /// sRGB format (or an sRGB view format, see [`Renderer::encode`]) for correct output.
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, format: wgpu::TextureFormat) -> Self {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("kuchipaku render.wgsl"),
             source: wgpu::ShaderSource::Wgsl(RENDER_WGSL.into()),
@@ -226,6 +261,7 @@ impl Renderer {
             },
             primitive: wgpu::PrimitiveState {
                 topology: wgpu::PrimitiveTopology::TriangleList,
+                // Faces from scans and games are not reliably wound: draw both sides.
                 cull_mode: None,
                 ..Default::default()
             },
@@ -244,7 +280,7 @@ impl Renderer {
                 module: &module,
                 entry_point: Some("fs_main"),
                 compilation_options: Default::default(),
-                targets: &[Some(COLOR_FORMAT.into())],
+                targets: &[Some(format.into())],
             }),
             multiview_mask: None,
             cache: None,
@@ -263,345 +299,132 @@ impl Renderer {
                 resource: globals.as_entire_binding(),
             }],
         });
-        let size = wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        };
-        let texture = |label, samples, format, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size,
-                mip_level_count: 1,
-                sample_count: samples,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
-        let attach = wgpu::TextureUsages::RENDER_ATTACHMENT;
-        let msaa = texture("kuchipaku msaa", SAMPLES, COLOR_FORMAT, attach)
-            .create_view(&Default::default());
-        let depth = texture("kuchipaku depth", SAMPLES, DEPTH_FORMAT, attach)
-            .create_view(&Default::default());
-        let resolve = texture(
-            "kuchipaku resolve",
-            1,
-            COLOR_FORMAT,
-            attach | wgpu::TextureUsages::COPY_SRC,
-        );
-        let resolve_view = resolve.create_view(&Default::default());
-        let padded_row = (width * 4).div_ceil(256) * 256;
-        let readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("kuchipaku image readback"),
-            size: u64::from(padded_row) * u64::from(height),
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        Ok(Self {
+        Self {
             device: device.clone(),
             queue: queue.clone(),
-            width,
-            height,
+            format,
             pipeline,
             globals,
             bind_group,
-            msaa,
-            depth,
-            resolve,
-            resolve_view,
-            readback,
-            padded_row,
-            background: [0.12, 0.13, 0.16, 1.0],
-        })
+            attachments: None,
+            background: BACKGROUND,
+        }
     }
 
-    pub fn size(&self) -> (u32, u32) {
-        (self.width, self.height)
+    /// The colour format this renderer draws.
+    pub fn format(&self) -> wgpu::TextureFormat {
+        self.format
     }
 
-    /// Draws `draws` from the given buffers ([`GpuVertex`] layout, u32 indices) and reads the
-    /// image back.
-    pub fn render(
+    /// Records the pass into `encoder`: clears `target` to the background and draws `geometry`
+    /// seen by `camera`. `target` is a single-sample 2D texture with `RENDER_ATTACHMENT` usage,
+    /// of [`Renderer::format`] or the same format with or without the sRGB suffix (then it must
+    /// list this renderer's format in its `view_formats`). One call per submission: the camera
+    /// goes into a uniform written when the queue next submits.
+    pub fn encode(
         &mut self,
-        vertices: &wgpu::Buffer,
-        indices: &wgpu::Buffer,
-        draws: &DrawList,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::Texture,
+        geometry: Geometry<'_>,
         camera: &Camera,
-    ) -> Result<RgbaImage> {
-        let mut enc = self
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("kuchipaku render"),
-            });
-        self.encode(&mut enc, vertices, indices, draws, camera);
-        self.queue.submit([enc.finish()]);
-        self.read_image()
-    }
-
-    /// Renders the current output of a GPU blender.
-    pub fn render_blender(&mut self, blender: &GpuBlender, camera: &Camera) -> Result<RgbaImage> {
-        let draws = DrawList::from_face(blender.face());
-        self.render(
-            blender.vertex_buffer(),
-            blender.index_buffer(),
-            &draws,
-            camera,
-        )
-    }
-
-    fn encode(
-        &self,
-        enc: &mut wgpu::CommandEncoder,
-        vertices: &wgpu::Buffer,
-        indices: &wgpu::Buffer,
-        draws: &DrawList,
-        camera: &Camera,
-    ) {
-        let model = Mat4::from_cols_array(&draws.model);
-        let mut colors = [[1.0f32; 4]; MAX_MATERIALS];
-        for (c, d) in colors.iter_mut().zip(&draws.draws) {
-            *c = d.color;
-        }
-        let key = Vec3::new(0.45, -0.35, -0.8).normalize();
-        let fill = Vec3::new(-0.6, 0.1, -0.5).normalize();
-        let g = Globals {
-            view_proj: camera
-                .view_proj(self.width as f32 / self.height as f32)
-                .to_cols_array(),
-            model: model.to_cols_array(),
-            normal_matrix: model.inverse().transpose().to_cols_array(),
-            key_dir: key.extend(0.0).to_array(),
-            key_color: [0.85, 0.82, 0.78, 0.0],
-            fill_dir: fill.extend(0.0).to_array(),
-            fill_color: [0.3, 0.33, 0.4, 0.0],
-            ambient: [0.18, 0.18, 0.2, 0.0],
-            eye: [camera.eye[0], camera.eye[1], camera.eye[2], 1.0],
-            colors,
-        };
-        self.queue
-            .write_buffer(&self.globals, 0, bytemuck::bytes_of(&g));
+    ) -> Result<()> {
+        if target.format().remove_srgb_suffix() != self.format.remove_srgb_suffix()
+            || target.sample_count() != 1
+            || target.dimension() != wgpu::TextureDimension::D2
+            || !target.usage().contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
         {
-            let [r, gg, b, a] = self.background;
-            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("kuchipaku face"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &self.msaa,
-                    depth_slice: None,
-                    resolve_target: Some(&self.resolve_view),
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color { r, g: gg, b, a }),
-                        store: wgpu::StoreOp::Discard,
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.depth,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            pass.set_pipeline(&self.pipeline);
-            pass.set_bind_group(0, &self.bind_group, &[]);
-            pass.set_vertex_buffer(0, vertices.slice(..));
-            pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint32);
-            for (i, d) in draws.draws.iter().enumerate() {
-                if d.index_count == 0 {
-                    continue;
-                }
-                let inst = i.min(MAX_MATERIALS - 1) as u32;
-                pass.draw_indexed(
-                    d.first_index..d.first_index + d.index_count,
-                    d.base_vertex,
-                    inst..inst + 1,
-                );
-            }
+            return Err(Error::Input(format!(
+                "render target is {:?} ×{} {:?} {:?}; the renderer draws single-sample 2D {:?} render attachments",
+                target.format(),
+                target.sample_count(),
+                target.dimension(),
+                target.usage(),
+                self.format
+            )));
         }
-        enc.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture: &self.resolve,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &self.readback,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(self.padded_row),
-                    rows_per_image: Some(self.height),
-                },
-            },
-            wgpu::Extent3d {
-                width: self.width,
-                height: self.height,
-                depth_or_array_layers: 1,
-            },
-        );
-    }
-
-    fn read_image(&self) -> Result<RgbaImage> {
-        let slice = self.readback.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
+        let size = [target.width(), target.height()];
+        let view = target.create_view(&wgpu::TextureViewDescriptor {
+            format: Some(self.format),
+            ..Default::default()
         });
-        crate::gpu::wait(&self.device)?;
-        rx.recv()
-            .map_err(|_| Error::Gpu("readback callback never ran".into()))?
-            .map_err(|e| Error::Gpu(format!("map: {e}")))?;
-        let mut pixels = Vec::with_capacity((self.width * self.height * 4) as usize);
-        {
-            let data = slice
-                .get_mapped_range()
-                .map_err(|e| Error::Gpu(format!("map: {e:?}")))?;
-            for row in data
-                .chunks(self.padded_row as usize)
-                .take(self.height as usize)
-            {
-                pixels.extend_from_slice(&row[..(self.width * 4) as usize]);
-            }
-        }
-        self.readback.unmap();
-        RgbaImage::from_raw(self.width, self.height, pixels)
-            .ok_or_else(|| Error::Gpu("image size mismatch".into()))
-    }
-}
-
-/// Options of [`render_frames`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct RenderOptions {
-    pub width: u32,
-    pub height: u32,
-    /// Blend with the CPU twin instead of the GPU compute shader (the render is on the GPU).
-    pub use_cpu: bool,
-    /// Zoom of the default front camera (1 frames the whole face).
-    pub zoom: f32,
-    /// A camera to use instead of the default front view.
-    pub camera: Option<Camera>,
-}
-
-impl Default for RenderOptions {
-    fn default() -> Self {
-        Self {
-            width: 512,
-            height: 512,
-            use_cpu: false,
-            zoom: 1.0,
-            camera: None,
-        }
-    }
-}
-
-/// Renders one image per weight vector, blending on the GPU (or with the CPU twin when
-/// `opts.use_cpu`), with a front camera framing the face. Opens its own headless device.
-pub fn render_frames(
-    face: &Face,
-    weights_per_frame: &[Vec<f32>],
-    opts: &RenderOptions,
-) -> Result<Vec<RgbaImage>> {
-    let ctx = Context::headless()?;
-    render_frames_with(&ctx, face, weights_per_frame, opts)
-}
-
-/// [`render_frames`] on a given device.
-pub fn render_frames_with(
-    ctx: &Context,
-    face: &Face,
-    weights_per_frame: &[Vec<f32>],
-    opts: &RenderOptions,
-) -> Result<Vec<RgbaImage>> {
-    render_frames_controlled(ctx, face, weights_per_frame, None, opts)
-}
-
-/// Control-point offsets ΔM_j per frame and the rig they move: the second half of ΔM, after the
-/// target-weight tweaks that are already in the weights.
-#[derive(Debug, Clone, Copy)]
-pub struct ControlFrames<'a> {
-    pub rig: &'a ControlRig,
-    /// One offset per control point for every frame rendered or exported.
-    pub offsets: &'a [Vec<[f32; 3]>],
-}
-
-/// [`render_frames_with`] with the control points moved by their offsets each frame (GPU
-/// kernel, or [`ControlRig::apply`] on the CPU path).
-pub fn render_frames_controlled(
-    ctx: &Context,
-    face: &Face,
-    weights_per_frame: &[Vec<f32>],
-    control: Option<ControlFrames<'_>>,
-    opts: &RenderOptions,
-) -> Result<Vec<RgbaImage>> {
-    for w in weights_per_frame {
-        face.check_weights(w)?;
-    }
-    if let Some(c) = control
-        && c.offsets.len() != weights_per_frame.len()
-    {
-        return Err(Error::Input(format!(
-            "{} frames of control offsets for {} frames",
-            c.offsets.len(),
-            weights_per_frame.len()
-        )));
-    }
-    let camera = opts
-        .camera
-        .unwrap_or_else(|| Camera::front(&face.bounds, opts.zoom));
-    let mut renderer = Renderer::new(&ctx.device, &ctx.queue, opts.width, opts.height)?;
-    let draws = DrawList::from_face(face);
-    let mut out = Vec::with_capacity(weights_per_frame.len());
-    let moved = |f: usize| control.map(|c| (c.rig, &c.offsets[f]));
-    if opts.use_cpu {
-        let mut cpu = CpuBlender::new(face);
-        let buffers = MeshBuffers::new(&ctx.device, face);
-        for (f, w) in weights_per_frame.iter().enumerate() {
-            let mesh = cpu.blend(w)?;
-            match moved(f) {
-                Some((rig, o)) if o.iter().flatten().any(|v| *v != 0.0) => {
-                    let mut m = mesh.clone();
-                    rig.apply(&mut m, o)?;
-                    buffers.upload(&ctx.queue, &m)?;
-                }
-                _ => buffers.upload(&ctx.queue, mesh)?,
-            }
-            out.push(renderer.render(&buffers.vertices, &buffers.indices, &draws, &camera)?);
-        }
-    } else {
-        let mut gpu = GpuBlender::new(&ctx.device, &ctx.queue, face)?;
-        let mut kernel = match control {
-            Some(c) => Some(GpuControl::new(&ctx.device, &ctx.queue, c.rig, &gpu)?),
-            None => None,
+        let aspect = size[0] as f32 / size[1].max(1) as f32;
+        let globals = Globals::new(geometry.draws, camera, aspect);
+        self.queue
+            .write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
+        let att = match self.attachments.take() {
+            Some(a) if a.size == size => a,
+            _ => Attachments::new(&self.device, self.format, size),
         };
-        for (f, w) in weights_per_frame.iter().enumerate() {
-            match (kernel.as_mut(), moved(f)) {
-                (Some(k), Some((_, o))) => k.blend(&mut gpu, w, o)?,
-                _ => gpu.blend(w)?,
+        let att = self.attachments.insert(att);
+        let [r, g, b, a] = self.background;
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("kuchipaku face"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &att.msaa,
+                depth_slice: None,
+                resolve_target: Some(&view),
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
+                    store: wgpu::StoreOp::Discard,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &att.depth,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.set_vertex_buffer(0, geometry.vertices.slice(..));
+        pass.set_index_buffer(geometry.indices.slice(..), wgpu::IndexFormat::Uint32);
+        for (i, d) in geometry.draws.draws.iter().enumerate() {
+            if d.index_count == 0 {
+                continue;
             }
-            out.push(renderer.render(gpu.vertex_buffer(), gpu.index_buffer(), &draws, &camera)?);
+            // The instance index picks the material colour.
+            let inst = i.min(MAX_MATERIALS - 1) as u32;
+            pass.draw_indexed(
+                d.first_index..d.first_index + d.index_count,
+                d.base_vertex,
+                inst..inst + 1,
+            );
         }
+        Ok(())
     }
-    Ok(out)
+
 }
 
-/// Lays images out in a grid (`columns` wide) on the renderer's background.
-pub fn contact_sheet(images: &[RgbaImage], columns: u32) -> RgbaImage {
-    let columns = columns.max(1);
-    let (w, h) = images.first().map_or((1, 1), |i| i.dimensions());
-    let rows = (images.len() as u32).div_ceil(columns).max(1);
-    let mut sheet = RgbaImage::from_pixel(
-        w * columns.min(images.len().max(1) as u32),
-        h * rows,
-        image::Rgba([0, 0, 0, 255]),
-    );
-    for (i, img) in images.iter().enumerate() {
-        let (x, y) = ((i as u32 % columns) * w, (i as u32 / columns) * h);
-        image::imageops::overlay(&mut sheet, img, i64::from(x), i64::from(y));
+impl Attachments {
+    fn new(device: &wgpu::Device, format: wgpu::TextureFormat, size: [u32; 2]) -> Self {
+        let texture = |label, format| {
+            device
+                .create_texture(&wgpu::TextureDescriptor {
+                    label: Some(label),
+                    size: wgpu::Extent3d {
+                        width: size[0],
+                        height: size[1],
+                        depth_or_array_layers: 1,
+                    },
+                    mip_level_count: 1,
+                    sample_count: SAMPLES,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                    view_formats: &[],
+                })
+                .create_view(&Default::default())
+        };
+        Self {
+            size,
+            msaa: texture("kuchipaku msaa", format),
+            depth: texture("kuchipaku depth", DEPTH_FORMAT),
+        }
     }
-    sheet
 }

@@ -1,5 +1,6 @@
-// Lit shading for the offscreen face renderer: two directional lights + ambient, per-material
-// base colour (selected by instance index), two-sided.
+// The face renderer's one lit pass: two directional lights (turned with the camera on the CPU) +
+// ambient + a touch of specular, per-material base colour (selected by instance index), two-sided.
+// It writes linear colour; the target's sRGB format encodes it.
 
 struct Globals {
     view_proj: mat4x4<f32>,

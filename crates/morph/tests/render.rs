@@ -194,3 +194,118 @@ fn renders_are_deterministic_and_full_face_is_framed() {
     }
     check_golden("face_neutral_full", &a[0]);
 }
+
+/// Reads a single-sample RGBA8/BGRA8 texture back, as RGBA.
+fn read_texture(ctx: &Context, texture: &wgpu::Texture) -> RgbaImage {
+    let (w, h) = (texture.width(), texture.height());
+    let row = (w * 4).div_ceil(256) * 256;
+    let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: None,
+        size: u64::from(row * h),
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    enc.copy_texture_to_buffer(
+        texture.as_image_copy(),
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(row),
+                rows_per_image: Some(h),
+            },
+        },
+        texture.size(),
+    );
+    ctx.queue.submit([enc.finish()]);
+    buffer.slice(..).map_async(wgpu::MapMode::Read, |r| r.unwrap());
+    ctx.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .unwrap();
+    let data = buffer.slice(..).get_mapped_range().unwrap();
+    let bgra = texture.format().remove_srgb_suffix() == wgpu::TextureFormat::Bgra8Unorm;
+    let mut img = RgbaImage::new(w, h);
+    for (y, line) in data.chunks(row as usize).take(h as usize).enumerate() {
+        for x in 0..w as usize {
+            let p = &line[x * 4..x * 4 + 4];
+            let px = if bgra {
+                [p[2], p[1], p[0], p[3]]
+            } else {
+                [p[0], p[1], p[2], p[3]]
+            };
+            img.put_pixel(x as u32, y as u32, Rgba(px));
+        }
+    }
+    img
+}
+
+#[test]
+fn draws_into_a_callers_texture_and_encoder_as_offscreen() {
+    use kuchipaku_morph::{GpuBlender, Offscreen, Renderer};
+    let ctx = gpu();
+    let (face, character) = face_and_character();
+    let weights = shape_weights(&face, &character, "a");
+    let camera = Camera::orbit(&face.bounds, 0.4, 0.1, 1.2);
+    let mut blender = GpuBlender::new(&ctx.device, &ctx.queue, &face).unwrap();
+    blender.blend(&weights).unwrap();
+    let expected = Offscreen::new(&ctx.device, &ctx.queue, 160, 120)
+        .unwrap()
+        .render(blender.geometry(), &camera)
+        .unwrap();
+    // A game's swapchain-like target (BGRA, sRGB) and an egui-style one (RGBA bytes with an
+    // sRGB view): the same picture either way, drawn from the caller's encoder.
+    for (format, view) in [
+        (wgpu::TextureFormat::Bgra8UnormSrgb, None),
+        (
+            wgpu::TextureFormat::Rgba8Unorm,
+            Some(wgpu::TextureFormat::Rgba8UnormSrgb),
+        ),
+    ] {
+        let view_formats: Vec<_> = view.into_iter().collect();
+        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: None,
+            size: wgpu::Extent3d {
+                width: 160,
+                height: 120,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &view_formats,
+        });
+        let mut renderer = Renderer::new(&ctx.device, &ctx.queue, view.unwrap_or(format));
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        renderer
+            .encode(&mut enc, &texture, blender.geometry(), &camera)
+            .unwrap();
+        ctx.queue.submit([enc.finish()]);
+        let got = read_texture(&ctx, &texture);
+        let d = diff(&got, &expected);
+        assert!(d.failed == 0 && d.mean < 0.01, "{format:?}: {} pixels", d.failed);
+    }
+    // A target the pass cannot draw into is an error, not a wgpu panic.
+    let r8 = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: None,
+        size: wgpu::Extent3d {
+            width: 8,
+            height: 8,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::R8Unorm,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+        view_formats: &[],
+    });
+    let mut renderer = Renderer::new(&ctx.device, &ctx.queue, wgpu::TextureFormat::Rgba8UnormSrgb);
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    let e = renderer
+        .encode(&mut enc, &r8, blender.geometry(), &camera)
+        .unwrap_err();
+    assert!(e.to_string().contains("R8Unorm"), "{e}");
+}
