@@ -114,7 +114,6 @@ pub struct ViewerApp {
     pub cleared_to_panel_fill: bool,
     /// Target weights at the playhead, as last drawn.
     pub weights: BTreeMap<String, f32>,
-    gpu: bool,
     render_state: Option<egui_wgpu::RenderState>,
     clock: Box<dyn TimeSource>,
     config_dir: PathBuf,
@@ -145,7 +144,6 @@ impl ViewerApp {
             control: ControlMode::default(),
             cleared_to_panel_fill: false,
             weights: BTreeMap::new(),
-            gpu: render_state.is_some(),
             render_state: render_state.cloned(),
             clock: config.clock,
             recent: Recent::load(&config.config_dir),
@@ -650,7 +648,7 @@ impl ViewerApp {
                 ui,
                 FaceInput {
                     face,
-                    gpu: self.gpu,
+                    render_state: self.render_state.as_ref(),
                     weights: &self.weights,
                     caption: format!(
                         "{}  frame {frame}  γ {:.2}",

@@ -5,7 +5,7 @@
 //! The rig is rebuilt whenever the face or the mapping changes, from the targets of the
 //! character's mouth shapes, so point indices in a project stay stable for the same face.
 
-use crate::face_render::Camera;
+use crate::face_view::Orbit;
 use crate::source::Mapping;
 use egui::{Pos2, Rect, Vec2, pos2};
 use glam::{Mat4, Vec3, Vec4};
@@ -201,9 +201,9 @@ pub struct Projector {
 }
 
 impl Projector {
-    pub fn new(face: &Face, camera: Camera, rect: Rect) -> Self {
+    pub fn new(face: &Face, orbit: Orbit, rect: Rect) -> Self {
         let aspect = rect.width() / rect.height().max(1.0);
-        let mvp = camera.view_proj(face, aspect) * Mat4::from_cols_array(&face.transform);
+        let mvp = orbit.camera(face).view_proj(aspect) * Mat4::from_cols_array(&face.transform);
         Self {
             mvp,
             rect,
@@ -283,7 +283,7 @@ mod tests {
     fn unprojection_inverts_projection() {
         let face = kuchipaku_morph::synthetic::grid_face(400, 2, 0.5, 1).expect("face");
         let rect = Rect::from_min_size(pos2(10.0, 20.0), Vec2::new(400.0, 300.0));
-        let cam = Camera {
+        let cam = Orbit {
             yaw: 0.4,
             ..Default::default()
         };

@@ -8,7 +8,7 @@
 use crate::control_mode::ControlMode;
 use crate::document::Document;
 use crate::error::{Result, ViewerError};
-use crate::face_render::{self, Camera};
+use crate::face_view::Orbit;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -100,7 +100,7 @@ pub fn run(
     doc: &Document,
     path: &Path,
     render_state: Option<&egui_wgpu::RenderState>,
-    camera: Camera,
+    camera: Orbit,
     control: &ControlMode,
 ) -> Result<String> {
     let scene = &doc.project.scene;
@@ -162,38 +162,7 @@ pub fn run(
         }
         ExportKind::PngFrames => {
             let rs = render_state.ok_or_else(|| err(path, "no GPU"))?;
-            let face = doc
-                .face
-                .as_ref()
-                .ok_or_else(|| err(path, "no face loaded"))?;
-            std::fs::create_dir_all(path).map_err(|e| ViewerError::io(path, e))?;
-            let names = face.target_names().to_vec();
-            let frames = (0..track.len()).map(|f| {
-                let t = track.time(f);
-                let w = doc.weights_at(t);
-                let weights = names
-                    .iter()
-                    .map(|n| w.get(n).copied().unwrap_or(0.0))
-                    .collect::<Vec<f32>>();
-                (weights, control.frame(scene, t))
-            });
-            let size = [512u32, 512];
-            let n = face_render::render_frames(
-                rs,
-                face,
-                doc.face_generation,
-                frames,
-                camera,
-                size,
-                |i, rgba| {
-                    let file = path.join(format!("frame_{i:05}.png"));
-                    let img = image::RgbaImage::from_raw(size[0], size[1], rgba)
-                        .ok_or("bad image size")?;
-                    img.save(&file)
-                        .map_err(|e| format!("{}: {e}", file.display()))
-                },
-            )
-            .map_err(|e| err(path, e))?;
+            let n = png_frames(&rs.device, &rs.queue, doc, path, camera, control)?;
             return Ok(format!("Exported {n} frames to {}", path.display()));
         }
         ExportKind::Gltf => {
@@ -229,4 +198,58 @@ pub fn run(
         }
     }
     Ok(format!("Exported {}", path.display()))
+}
+
+/// Size of exported PNG frames (`kuchipaku render`'s default).
+pub const PNG_SIZE: [u32; 2] = [512, 512];
+
+/// Renders every frame of the track to `dir/frame_NNNNN.png` with morph's renderer, as
+/// `kuchipaku render` does (same camera for the default orbit, same lights and background);
+/// returns the number of frames.
+pub fn png_frames(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    doc: &Document,
+    dir: &Path,
+    camera: Orbit,
+    control: &ControlMode,
+) -> Result<usize> {
+    let track = doc
+        .track
+        .as_ref()
+        .ok_or_else(|| err(dir, "no track (the audio did not load)"))?;
+    let face = doc
+        .face
+        .as_ref()
+        .ok_or_else(|| err(dir, "no face loaded"))?;
+    let scene = &doc.project.scene;
+    let opts = kuchipaku_morph::RenderOptions {
+        width: PNG_SIZE[0],
+        height: PNG_SIZE[1],
+        camera: Some(camera.camera(face)),
+        ..Default::default()
+    };
+    let rig = control.rig().map(|r| &**r);
+    let mut renderer = kuchipaku_morph::FrameRenderer::new(device, queue, face, rig, &opts)
+        .map_err(|e| err(dir, e.to_string()))?;
+    std::fs::create_dir_all(dir).map_err(|e| ViewerError::io(dir, e))?;
+    let names = face.target_names();
+    for f in 0..track.len() {
+        let t = track.time(f);
+        let w = doc.weights_at(t);
+        let weights: Vec<f32> = names
+            .iter()
+            .map(|n| w.get(n).copied().unwrap_or(0.0))
+            .collect();
+        let offsets = control.frame(scene, t).map(|c| c.offsets).unwrap_or_default();
+        let img = renderer
+            .render(&weights, &offsets)
+            .map_err(|e| err(dir, e.to_string()))?;
+        let file = dir.join(format!("frame_{f:05}.png"));
+        let mut png = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut png, image::ImageFormat::Png)
+            .map_err(|e| err(&file, e.to_string()))?;
+        crate::project::write_atomic(&file, png.get_ref())?;
+    }
+    Ok(track.len())
 }

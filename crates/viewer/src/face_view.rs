@@ -4,16 +4,43 @@
 //! composition is still visible.
 
 use crate::control_mode::{self, ControlFrame, Projector};
-use crate::face_render::{Camera, FaceCallback, SharedStatus};
+use crate::face_render::{self, FaceCallback, SharedStatus};
 use egui::{Align2, Color32, FontId, Pos2, Rect, Sense, Shape, Stroke, Ui, Vec2, pos2};
-use kuchipaku_morph::Face;
+use kuchipaku_morph::{Camera, Face};
 use std::collections::BTreeMap;
 use std::sync::Arc;
+
+/// The view's orbit around the face: [`Camera::orbit`] of the face's bounds. The default is
+/// the front view `kuchipaku render` uses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Orbit {
+    /// Radians around the vertical axis (0 = looking at the face's front, +Z).
+    pub yaw: f32,
+    pub pitch: f32,
+    /// > 1 moves closer (as `kuchipaku render --zoom`).
+    pub zoom: f32,
+}
+
+impl Default for Orbit {
+    fn default() -> Self {
+        Self {
+            yaw: 0.0,
+            pitch: 0.0,
+            zoom: 1.0,
+        }
+    }
+}
+
+impl Orbit {
+    pub fn camera(&self, face: &Face) -> Camera {
+        Camera::orbit(&face.bounds, self.yaw, self.pitch, self.zoom)
+    }
+}
 
 /// Camera and GPU status of the face view.
 #[derive(Default)]
 pub struct FaceView {
-    pub camera: Camera,
+    pub camera: Orbit,
     pub status: SharedStatus,
     /// Control points on screen as last drawn (`None`: behind the camera).
     pub points: Vec<Option<Pos2>>,
@@ -38,8 +65,8 @@ pub struct PointDrag {
 pub struct FaceInput<'a> {
     /// The face and its generation (bumped whenever it is reloaded).
     pub face: Option<(&'a Arc<Face>, u64)>,
-    /// Whether a wgpu render state with the face renderer is available.
-    pub gpu: bool,
+    /// The wgpu render state the face renderer was installed in, if any.
+    pub render_state: Option<&'a egui_wgpu::RenderState>,
     /// Target weights by name (composed at the playhead).
     pub weights: &'a BTreeMap<String, f32>,
     pub caption: String,
@@ -115,45 +142,48 @@ impl FaceView {
         if resp.hovered() {
             let scroll = ui.input(|i| i.smooth_scroll_delta.y);
             if scroll.abs() > 0.0 {
-                self.camera.zoom = (self.camera.zoom * (-scroll * 0.002).exp()).clamp(0.2, 5.0);
+                self.camera.zoom = (self.camera.zoom * (scroll * 0.002).exp()).clamp(0.2, 5.0);
             }
         }
         if resp.double_clicked() {
-            self.camera = Camera::default();
+            self.camera = Orbit::default();
         }
         let painter = ui.painter_at(rect);
-        let gpu_face = input.gpu && input.face.is_some_and(|(f, _)| !f.targets.is_empty());
-        // The face render clears its own background: filling under it would shade every pixel
-        // of the view twice.
-        if !gpu_face {
-            painter.rect_filled(rect, 0.0, Color32::from_rgb(23, 25, 31));
-        }
-        match input.face {
-            Some((face, generation)) if gpu_face => {
+        let texture = |face: &Face| {
+            let rs = input.render_state.filter(|_| !face.targets.is_empty())?;
+            let ppp = ui.ctx().pixels_per_point() * input.resolution.clamp(0.1, 1.0);
+            let size_px = [
+                (rect.width() * ppp).round().clamp(1.0, 4096.0) as u32,
+                (rect.height() * ppp).round().clamp(1.0, 4096.0) as u32,
+            ];
+            face_render::texture(rs, size_px)
+        };
+        match input.face.and_then(|(f, g)| Some((f, g, texture(f)?))) {
+            Some((face, generation, texture)) => {
                 let weights: Vec<f32> = face
                     .target_names()
                     .iter()
                     .map(|n| input.weights.get(n).copied().unwrap_or(0.0))
                     .collect();
-                let ppp = ui.ctx().pixels_per_point() * input.resolution.clamp(0.1, 1.0);
-                let size_px = [
-                    (rect.width() * ppp).round().max(1.0) as u32,
-                    (rect.height() * ppp).round().max(1.0) as u32,
-                ];
+                // The callback renders into the texture before egui's pass draws it.
                 painter.add(egui_wgpu::Callback::new_paint_callback(
                     rect,
                     FaceCallback {
                         face: Arc::clone(face),
                         generation,
                         weights,
-                        camera: self.camera,
-                        size_px,
+                        camera: self.camera.camera(face),
                         status: Arc::clone(&self.status),
                         control: input.control.clone(),
                     },
                 ));
+                let uv = Rect::from_min_max(pos2(0.0, 0.0), pos2(1.0, 1.0));
+                painter.image(texture, rect, uv, Color32::WHITE);
             }
-            _ => draw_diagram(&painter, rect, input.weights, self.camera.zoom),
+            None => {
+                painter.rect_filled(rect, 0.0, Color32::from_rgb(23, 25, 31));
+                draw_diagram(&painter, rect, input.weights, self.camera.zoom);
+            }
         }
         if let Some(e) = self.status.lock().ok().and_then(|s| s.error.clone()) {
             painter.text(
@@ -220,7 +250,7 @@ fn draw_diagram(p: &egui::Painter, rect: Rect, w: &BTreeMap<String, f32>, zoom: 
             .fold(0.0, f32::max)
     };
     let c = rect.center();
-    let s = rect.height().min(rect.width()) * 0.42 / zoom.clamp(0.2, 5.0);
+    let s = rect.height().min(rect.width()) * 0.42 * zoom.clamp(0.2, 5.0);
     let skin = Color32::from_rgb(200, 160, 140);
     let dark = Color32::from_rgb(60, 30, 30);
     let ellipse = |center: Pos2, rx: f32, ry: f32, n: usize| -> Vec<Pos2> {
