@@ -285,3 +285,128 @@ fn export_project_carries_control_point_tweaks_as_a_morph_target() {
     assert_eq!(weight(0), 1.0);
     assert_eq!(weight(frames - 1), 1.0);
 }
+
+/// Peak signal-to-noise ratio of two RGB images, in dB (infinite when identical).
+fn psnr(a: &image::RgbImage, b: &image::RgbImage) -> f64 {
+    assert_eq!(a.dimensions(), b.dimensions());
+    let se: f64 = a
+        .as_raw()
+        .iter()
+        .zip(b.as_raw())
+        .map(|(&x, &y)| (f64::from(x) - f64::from(y)).powi(2))
+        .sum();
+    let mse = se / a.as_raw().len() as f64;
+    10.0 * (255.0f64 * 255.0 / mse).log10()
+}
+
+/// The viewer's PNG export and `kuchipaku render` draw the same frame of the same project with
+/// one renderer: the same camera (the viewer's default orbit is the CLI's front view), lights,
+/// background, MSAA and colour encoding. The project lifts γ and moves a control point, so the
+/// composition and the control kernel are in the picture too.
+/// Tolerance: PSNR ≥ 40 dB between the two and against `tests/golden/viewer_and_cli_frame23.png`
+/// (`KUCHIPAKU_UPDATE_GOLDEN=1` rewrites it; on failure the renders are written beside it).
+#[test]
+fn viewer_export_and_cli_render_give_the_same_picture() {
+    use kuchipaku::viewer::{Project, control_mode::ControlMode, document::Document, export};
+    let dir = tempfile::tempdir().expect("tempdir");
+    let t = track(dir.path());
+    let face_path = assets().join("face/ict_face_arkit.glb");
+    let face = kuchipaku::morph::Face::load(&face_path).expect("face");
+    let mut project = Project {
+        audio: Some(assets().join("sample/spk1_s01.wav")),
+        alignment: Some(assets().join("sample/spk1_s01.truth.lab")),
+        face: Some(face_path.clone()),
+        mapping: Some(assets().join("face/ict_face_arkit.mapping.json")),
+        ..Project::default()
+    };
+    project.settings.fps = 30.0;
+    project.scene.gamma = kuchipaku::morph::Curve::constant(1.3);
+    let lift = face.bounds.extent() * 0.02;
+    project
+        .scene
+        .control_tweaks
+        .insert(0, [0.0, lift, 0.0].map(kuchipaku::morph::Curve::constant));
+    let path = dir.path().join("line.kuchipaku.json");
+    project.save(&path).expect("save project");
+
+    let cli = dir.path().join("cli.png");
+    ok(bin()
+        .args(["render", "--face"])
+        .arg(&face_path)
+        .arg("--track")
+        .arg(&t)
+        .arg("--project")
+        .arg(&path)
+        .args(["--frame", "23", "--size", "512x512", "-o"])
+        .arg(&cli)
+        .output()
+        .expect("runs"));
+    let cli = image::open(&cli).expect("a PNG").to_rgb8();
+
+    let mut doc = Document::new(Project::load(&path).expect("load project"), Some(path));
+    assert!(doc.problems.is_empty(), "{:?}", doc.problems);
+    // The α the CLI rendered (the viewer would analyse the audio itself), up to frame 23 only.
+    let mut track =
+        kuchipaku::analysis::Track::from_json(&std::fs::read_to_string(&t).expect("track"))
+            .expect("track json");
+    track.weights.truncate(24);
+    doc.track = Some(track);
+    let mut control = ControlMode::default();
+    let face = doc.face.clone().expect("the viewer loaded the face");
+    control.ensure(
+        Some((&face, doc.face_generation)),
+        doc.mapping.as_ref(),
+        &doc.project.scene,
+    );
+    let ctx = kuchipaku::morph::Context::headless().expect("a GPU adapter (lavapipe)");
+    let frames = dir.path().join("frames");
+    let n = export::png_frames(
+        &ctx.device,
+        &ctx.queue,
+        &doc,
+        &frames,
+        Default::default(),
+        &control,
+    )
+    .expect("export");
+    assert_eq!(n, 24);
+    let viewer = image::open(frames.join("frame_00023.png"))
+        .expect("a PNG")
+        .to_rgb8();
+
+    let golden_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden");
+    let golden = golden_dir.join("viewer_and_cli_frame23.png");
+    if std::env::var_os("KUCHIPAKU_UPDATE_GOLDEN").is_some() {
+        cli.save(&golden).expect("write golden");
+    }
+    let expected = image::open(&golden).expect("golden PNG").to_rgb8();
+    let scores = [
+        ("viewer vs cli", psnr(&viewer, &cli)),
+        ("cli vs golden", psnr(&cli, &expected)),
+        ("viewer vs golden", psnr(&viewer, &expected)),
+    ];
+    println!("PSNR (dB): {scores:?}");
+    if scores.iter().any(|(_, p)| *p < 40.0) {
+        cli.save(golden_dir.join("viewer_and_cli_frame23.cli.png"))
+            .expect("write");
+        viewer
+            .save(golden_dir.join("viewer_and_cli_frame23.viewer.png"))
+            .expect("write");
+        panic!("PSNR below 40 dB: {scores:?}; renders written beside the golden");
+    }
+    // The project is in the picture: without it (γ = 1, no ΔM) the mouth differs.
+    let plain_png = dir.path().join("plain.png");
+    ok(bin()
+        .args(["render", "--face"])
+        .arg(&face_path)
+        .arg("--track")
+        .arg(&t)
+        .args(["--frame", "23", "--size", "512x512", "-o"])
+        .arg(&plain_png)
+        .output()
+        .expect("runs"));
+    let plain = image::open(&plain_png).expect("a PNG").to_rgb8();
+    let (_, y0, _, _, moved) = diff_box(&plain, &cli, 24);
+    assert!(moved > 100, "γ and ΔM move the mouth ({moved} pixels)");
+    assert!(y0 > 512 / 3, "only around the mouth (y0 = {y0})");
+}

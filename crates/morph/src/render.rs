@@ -331,7 +331,9 @@ impl Renderer {
         if target.format().remove_srgb_suffix() != self.format.remove_srgb_suffix()
             || target.sample_count() != 1
             || target.dimension() != wgpu::TextureDimension::D2
-            || !target.usage().contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
+            || !target
+                .usage()
+                .contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
         {
             return Err(Error::Input(format!(
                 "render target is {:?} ×{} {:?} {:?}; the renderer draws single-sample 2D {:?} render attachments",
@@ -398,7 +400,6 @@ impl Renderer {
         }
         Ok(())
     }
-
 }
 
 impl Attachments {

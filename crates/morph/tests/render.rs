@@ -219,7 +219,9 @@ fn read_texture(ctx: &Context, texture: &wgpu::Texture) -> RgbaImage {
         texture.size(),
     );
     ctx.queue.submit([enc.finish()]);
-    buffer.slice(..).map_async(wgpu::MapMode::Read, |r| r.unwrap());
+    buffer
+        .slice(..)
+        .map_async(wgpu::MapMode::Read, |r| r.unwrap());
     ctx.device
         .poll(wgpu::PollType::wait_indefinitely())
         .unwrap();
@@ -285,7 +287,11 @@ fn draws_into_a_callers_texture_and_encoder_as_offscreen() {
         ctx.queue.submit([enc.finish()]);
         let got = read_texture(&ctx, &texture);
         let d = diff(&got, &expected);
-        assert!(d.failed == 0 && d.mean < 0.01, "{format:?}: {} pixels", d.failed);
+        assert!(
+            d.failed == 0 && d.mean < 0.01,
+            "{format:?}: {} pixels",
+            d.failed
+        );
     }
     // A target the pass cannot draw into is an error, not a wgpu panic.
     let r8 = ctx.device.create_texture(&wgpu::TextureDescriptor {

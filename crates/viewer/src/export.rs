@@ -241,7 +241,10 @@ pub fn png_frames(
             .iter()
             .map(|n| w.get(n).copied().unwrap_or(0.0))
             .collect();
-        let offsets = control.frame(scene, t).map(|c| c.offsets).unwrap_or_default();
+        let offsets = control
+            .frame(scene, t)
+            .map(|c| c.offsets)
+            .unwrap_or_default();
         let img = renderer
             .render(&weights, &offsets)
             .map_err(|e| err(dir, e.to_string()))?;
