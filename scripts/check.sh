@@ -106,6 +106,15 @@ if [ $quick -eq 0 ]; then
   echo "check: $bin needs only: $(sed -nE 's/.*\[(.*)\]/\1/p' <<<"$needed" | tr '\n' ' ')"
 fi
 
+# The Bevy example is a workspace of its own (Bevy is on another wgpu than kuchipaku's): it is
+# built and its headless test run here (Bevy's plugins, the bundled face's glTF scene, the
+# MorphWeights system, no window and no GPU), with its own lock file.
+if [ $quick -eq 0 ]; then
+  echo "check: the Bevy example"
+  cargo fmt --manifest-path examples/bevy/Cargo.toml -- --check
+  cargo test --manifest-path examples/bevy/Cargo.toml --locked
+fi
+
 if [ $quick -eq 0 ] && [ -x scripts/viewer-smoke.sh ]; then
   echo "check: viewer smoke test"
   scripts/viewer-smoke.sh

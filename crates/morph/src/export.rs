@@ -21,7 +21,6 @@ use crate::document::Document;
 use crate::error::{Error, Result};
 use crate::face::Face;
 use serde_json::{Value, json};
-use std::io::Write;
 use std::path::Path;
 
 /// See the module docs. `keys`, when given, are frame indices (any order, duplicates ignored).
@@ -277,7 +276,9 @@ pub fn write_animated_gltf_controlled(
 
     let text = serde_json::to_vec(&json).map_err(|e| Error::Input(format!("JSON: {e}")))?;
     let bytes = if glb { glb_bytes(text, bin) } else { text };
-    write_atomic(out, &bytes)
+    // An export is made again by exporting again: atomic, not forced to disk.
+    kuchipaku_atomic::write_bytes(out, &bytes, kuchipaku_atomic::Durability::Renamed)
+        .map_err(|e| Error::io(out, e))
 }
 
 /// Appends the control targets to every primitive of the face's mesh as sparse POSITION
@@ -415,25 +416,4 @@ fn glb_bytes(mut json: Vec<u8>, mut bin: Vec<u8>) -> Vec<u8> {
     out.extend_from_slice(&0x004E_4942u32.to_le_bytes());
     out.extend_from_slice(&bin);
     out
-}
-
-/// Writes `bytes` to a temporary file beside `path` and renames it over `path`, so readers
-/// never see a half-written file.
-pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io(path, e)
-    })
 }

@@ -4,6 +4,8 @@
 
 use crate::error::{Result, ViewerError};
 use kuchipaku_analysis::Track;
+use kuchipaku_analysis::align::{Alignment, Format, Segment};
+use kuchipaku_analysis::timing::TimingOptions;
 use kuchipaku_morph::Scene;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -57,41 +59,6 @@ pub fn load_alignment(path: &Path) -> Result<Vec<Phone>> {
             start: s.start,
             end: s.end,
             label: s.phone,
-        })
-        .collect())
-}
-
-/// The fallback reader for `start end phone` lines (seconds; HTK 100 ns units recognised).
-#[cfg(test)]
-fn parse_lab(text: &str) -> std::result::Result<Vec<Phone>, (usize, String)> {
-    let mut rows = Vec::new();
-    for (n, line) in text.lines().enumerate() {
-        let mut it = line.split_whitespace();
-        let (Some(a), Some(b)) = (it.next(), it.next()) else {
-            continue;
-        };
-        let label = it.next().unwrap_or("").to_string();
-        let parse = |s: &str| {
-            s.parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or((n + 1, format!("{s:?} is not a time")))
-        };
-        rows.push((parse(a)?, parse(b)?, label));
-    }
-    // HTK labels count 100 ns units: a plain-seconds file never reaches 10^5.
-    let scale = if rows.iter().any(|r| r.1 > 1e5) {
-        1e-7
-    } else {
-        1.0
-    };
-    Ok(rows
-        .into_iter()
-        .filter(|(a, b, _)| b > a)
-        .map(|(a, b, label)| Phone {
-            start: a * scale,
-            end: b * scale,
-            label,
         })
         .collect())
 }
@@ -338,28 +305,49 @@ pub fn check_transcript(text: &str) -> Result<Vec<String>> {
     Ok(t.phones().into_iter().map(str::to_string).collect())
 }
 
-/// A simple track when the pipeline fails on these inputs: each vowel phone of the alignment
-/// drives its shape, m/b/p (and ん before them) the closed shape, with a short cross-fade so the
-/// mouth moves rather than jumps; without an alignment the loudness envelope opens an "a".
+/// A simpler track when the pipeline fails on these inputs: with phones, the analysis crate's
+/// timing model on the phones alone (the same phone map and coarticulation `kuchipaku analyze`
+/// uses, without the acoustic track); without them (or if that fails too) the loudness envelope
+/// opens an "a".
 pub fn analyze(audio: &AudioData, phones: Option<&[Phone]>, fps: f64) -> (Track, TrackOrigin) {
     let duration = audio.duration();
     let frames = (duration * fps).ceil().max(1.0) as usize;
-    let mut track = Track::zeros(fps, frames, duration);
-    track.loudness_db = loudness_db(audio, fps, frames);
-    let origin = match phones {
-        Some(p) if !p.is_empty() => {
-            fill_from_alignment(&mut track, p);
-            TrackOrigin::Alignment
-        }
-        _ => {
-            let a = track.shape_index("a").unwrap_or(0);
-            for (row, db) in track.weights.iter_mut().zip(&track.loudness_db) {
-                row[a] = ((db + 45.0) / 30.0).clamp(0.0, 1.0);
+    let loudness = loudness_db(audio, fps, frames);
+    if let Some(phones) = phones.filter(|p| !p.is_empty()) {
+        let al = Alignment {
+            segments: phones
+                .iter()
+                .map(|p| Segment {
+                    start: p.start,
+                    end: p.end,
+                    phone: p.label.clone(),
+                    line: 0,
+                })
+                .collect(),
+            format: Format::Lab,
+            warnings: Vec::new(),
+        };
+        let opts = TimingOptions {
+            fps,
+            ..TimingOptions::default()
+        };
+        match kuchipaku_analysis::timing::track_from_alignment(&al, None, duration, &opts) {
+            Ok(mut track) => {
+                if track.loudness_db.len() == loudness.len() {
+                    track.loudness_db = loudness;
+                }
+                return (track, TrackOrigin::Alignment);
             }
-            TrackOrigin::Loudness
+            Err(e) => log::warn!("the timing model failed on these phones ({e}); using loudness"),
         }
-    };
-    (track, origin)
+    }
+    let mut track = Track::zeros(fps, frames, duration);
+    track.loudness_db = loudness;
+    let a = track.shape_index("a").unwrap_or(0);
+    for (row, db) in track.weights.iter_mut().zip(&track.loudness_db) {
+        row[a] = ((db + 45.0) / 30.0).clamp(0.0, 1.0);
+    }
+    (track, TrackOrigin::Loudness)
 }
 
 fn loudness_db(audio: &AudioData, fps: f64, frames: usize) -> Vec<f32> {
@@ -376,62 +364,6 @@ fn loudness_db(audio: &AudioData, fps: f64, frames: usize) -> Vec<f32> {
             (10.0 * ms.max(1e-12).log10()).max(-120.0)
         })
         .collect()
-}
-
-/// The shape a phone label drives, if any.
-fn phone_shape(label: &str, next: Option<&str>) -> Option<&'static str> {
-    let base = label.trim_end_matches(':').to_ascii_lowercase();
-    match base.as_str() {
-        "a" => Some("a"),
-        "i" => Some("i"),
-        "u" => Some("u"),
-        "e" => Some("e"),
-        "o" => Some("o"),
-        "m" | "b" | "p" | "my" | "by" | "py" => Some(kuchipaku_analysis::CLOSED),
-        "n" if label == "N"
-            && next.is_some_and(|n| matches!(n, "m" | "b" | "p" | "my" | "by" | "py")) =>
-        {
-            Some(kuchipaku_analysis::CLOSED)
-        }
-        _ => None,
-    }
-}
-
-fn fill_from_alignment(track: &mut Track, phones: &[Phone]) {
-    let fps = track.fps;
-    let fade = 0.04;
-    for (k, p) in phones.iter().enumerate() {
-        let next = phones.get(k + 1).map(|n| n.label.as_str());
-        let Some(shape) = phone_shape(&p.label, next) else {
-            continue;
-        };
-        let Some(col) = track.shape_index(shape) else {
-            continue;
-        };
-        let first = ((p.start - fade) * fps).floor().max(0.0) as usize;
-        let last = (((p.end + fade) * fps).ceil().max(0.0) as usize).min(track.len());
-        for n in first..last {
-            let t = track.time(n);
-            // Trapezoid: full inside the phone, linear ramps of `fade` seconds either side.
-            let w = if t < p.start {
-                1.0 - (p.start - t) / fade
-            } else if t > p.end {
-                1.0 - (t - p.end) / fade
-            } else {
-                1.0
-            };
-            let w = w.clamp(0.0, 1.0) as f32;
-            let cell = &mut track.weights[n][col];
-            *cell = cell.max(w);
-        }
-    }
-    // A frame's shapes share one mouth: keep their sum at most 1.
-    for row in &mut track.weights {
-        let s: f32 = row.iter().sum();
-        if s > 1.0 {
-            row.iter_mut().for_each(|v| *v /= s);
-        }
-    }
 }
 
 /// Mouth shapes and emotions as weighted sets of the model's morph targets (the morph crate's
@@ -621,34 +553,67 @@ mod tests {
     }
 
     #[test]
-    fn lab_parses_seconds_and_htk_units() {
-        let p = parse_lab("0.0 0.3 silB\n0.3 0.35 m\n\n0.35 0.35 x\n").expect("lab");
-        assert_eq!(p.len(), 2);
-        assert_eq!(p[1].label, "m");
-        let h = parse_lab("0 3000000 pau\n3000000 4000000 a\n").expect("htk");
-        assert!((h[1].start - 0.3).abs() < 1e-9);
-        assert!(parse_lab("0 x a").is_err());
-    }
-
-    #[test]
     fn alignment_drives_vowels_and_closures() {
         let audio = AudioData {
             samples: Arc::new(vec![0.1; 16_000]),
             rate: 16_000,
         };
-        let phones = parse_lab("0 0.2 silB\n0.2 0.3 m\n0.3 0.6 a\n0.6 0.7 N\n0.7 0.8 b\n0.8 1.0 o")
-            .expect("lab");
+        let phones: Vec<Phone> = [
+            (0.0, 0.2, "silB"),
+            (0.2, 0.3, "m"),
+            (0.3, 0.6, "a"),
+            (0.6, 0.7, "N"),
+            (0.7, 0.8, "b"),
+            (0.8, 1.0, "o"),
+        ]
+        .into_iter()
+        .map(|(start, end, label)| Phone {
+            start,
+            end,
+            label: label.into(),
+        })
+        .collect();
         let (t, origin) = analyze(&audio, Some(&phones), 100.0);
         assert_eq!(origin, TrackOrigin::Alignment);
         assert_eq!(t.len(), 100);
-        assert_eq!(t.weight(45, "a"), 1.0);
-        assert_eq!(t.weight(25, "m_b_p"), 1.0);
-        assert_eq!(t.weight(65, "m_b_p"), 1.0, "ん before b closes");
-        assert_eq!(t.weight(5, "a"), 0.0);
+        // The analysis crate's timing model (with its lead): the vowel open mid-phone, the lips
+        // shut in m and in b, open in silence.
+        let closed = |n: usize| t.weight(n, "m_b_p");
+        let open = |n: usize| {
+            ["a", "i", "u", "e", "o"]
+                .map(|s| t.weight(n, s))
+                .into_iter()
+                .fold(0.0, f32::max)
+        };
         assert!(
-            t.weights
-                .iter()
-                .all(|r| r.iter().sum::<f32>() <= 1.0 + 1e-6)
+            t.weight(45, "a") > 0.5,
+            "a at 0.45 s: {}",
+            t.weight(45, "a")
         );
+        assert!(t.weight(90, "o") > 0.5, "o at 0.9 s: {}", t.weight(90, "o"));
+        assert!(closed(24) > 0.5, "m closes: {}", closed(24));
+        assert!(closed(74) > 0.5, "b closes: {}", closed(74));
+        assert!(open(5) < 0.25 && closed(5) < 0.5, "silence is neither");
+        // Same as the pipeline's timing model on the same phones: one model, not two.
+        let al = kuchipaku_analysis::align::Alignment {
+            segments: phones
+                .iter()
+                .map(|p| kuchipaku_analysis::align::Segment {
+                    start: p.start,
+                    end: p.end,
+                    phone: p.label.clone(),
+                    line: 0,
+                })
+                .collect(),
+            format: kuchipaku_analysis::align::Format::Lab,
+            warnings: Vec::new(),
+        };
+        let opts = TimingOptions {
+            fps: 100.0,
+            ..TimingOptions::default()
+        };
+        let direct = kuchipaku_analysis::timing::track_from_alignment(&al, None, 1.0, &opts)
+            .expect("timing");
+        assert_eq!(direct.weights, t.weights);
     }
 }

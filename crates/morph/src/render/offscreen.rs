@@ -159,6 +159,8 @@ impl Default for RenderOptions {
 // Lives in `control` so that export has it without the GPU.
 pub use crate::control::ControlFrames;
 
+/// One frame renderer holds one of these, so the size difference costs nothing worth a box.
+#[allow(clippy::large_enum_variant)]
 enum Blend {
     Gpu(GpuPose),
     Cpu {
