@@ -1,5 +1,8 @@
 //! The timing model: phone segments → mouth-shape weights α_i(t) at the animation frame rate.
 //!
+//! *Over 800 lines on purpose: the four layers below share each segment's state and are tuned
+//! together, so they are read in one place; the last 30 lines are tests.*
+//!
 //! Every phone has a **centre** (the middle `1 − 2·centre_margin` of it, 60 % by default) where
 //! it shows its own shape, and two **edges** where the mouth moves to and from its neighbours.
 //! The per-class times (attack before a phone, release after it) are data, in

@@ -1,6 +1,9 @@
 //! The timeline: a time ruler and stacked lanes — waveform, phones, α per mouth shape, and the
 //! editable γ and β_j curves — sharing one zoomable, pannable time axis and a playhead.
 //!
+//! *Over 800 lines on purpose: every lane shares the one time axis, hit-testing and key gestures
+//! below; splitting the lanes would spread one interaction model over several files.*
+//!
 //! Gestures (shown in the help panel): click a key to select it (Shift/Ctrl adds), drag keys to
 //! move them (snapping to frame centres unless Alt is held), double-click an empty spot to add a
 //! key there, right-click a key for its interpolation, drag on an empty spot to box-select,

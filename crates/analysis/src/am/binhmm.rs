@@ -1,5 +1,8 @@
 //! Reader of Julius's binary HMM format (`JBINHMM`, as written by Julius's `mkbinhmm`).
 //!
+//! *Over 800 lines on purpose: the reader follows Julius's `read_binhmm.c` table by table, in its
+//! order, so the two can be compared side by side; the last 50 lines are tests.*
+//!
 //! The format (defined by Julius's `libsent/src/hmminfo/read_binhmm.c` and
 //! `write_binhmm.c`) is big-endian throughout. It starts with a NUL-terminated header string:
 //!

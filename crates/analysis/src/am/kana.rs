@@ -1,6 +1,10 @@
 //! Transcript → the model's phones: hiragana, katakana (full- and half-width) and romaji
 //! (Hepburn or Kunrei), split into words at spaces and punctuation.
 //!
+//! *Over 800 lines on purpose: one parser for three scripts whose rules interact (long vowels,
+//! small kana, っ, ん, romaji spellings), with the kana chart as code (its last 330 lines) beside the
+//! parser that uses it.*
+//!
 //! The phone set is the segmentation kit's 43 monophones ([`PHONES`]). The conversion table is
 //! our own, written from the phone set and the kana chart; where the kit has a convention we
 //! follow it, checked against the kit's own output (`shared/corpus` and `shared/realvoice`):

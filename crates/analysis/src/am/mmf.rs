@@ -1,6 +1,9 @@
 //! Reader and writer of HTK ASCII master macro files (MMF, `hmmdefs`) for continuous-density,
 //! diagonal-covariance, single-stream HMMs.
 //!
+//! *Over 800 lines on purpose: one format, its reader and its writer (which round-trip each other),
+//! and their tests (the last 100 lines).*
+//!
 //! Read: the global options `~o` (`<STREAMINFO>`, `<VECSIZE>`, `<DIAGC>`, `<NULLD>`,
 //! `<HMMSETID>`, the parameter kind such as `<MFCC_E_N_D_Z>`), the macros `~v` (variance), `~m`
 //! (Gaussian), `~t` (transition matrix), `~s` (state), `~h` (HMM), and inside them
