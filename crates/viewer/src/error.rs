@@ -31,6 +31,9 @@ pub enum ViewerError {
     /// The window or GPU could not be started (no display, no adapter).
     #[error("cannot start the viewer window: {0}")]
     Window(String),
+    /// Live input: a take that cannot be encoded or saved.
+    #[error("live take: {0}")]
+    Live(String),
     /// Export failed.
     #[error("export to {path}: {message}")]
     Export { path: PathBuf, message: String },
