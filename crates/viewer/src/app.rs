@@ -12,6 +12,8 @@ use crate::edit::{self, CurveId};
 use crate::export::{self, ExportKind};
 use crate::face_view::{FaceInput, FaceView};
 use crate::history::History;
+use crate::live_mode::LiveMode;
+use crate::live_panel::LiveAction;
 use crate::playback::{Playback, TimeSource};
 use crate::project::{self, InputKind, Project};
 use crate::recent::Recent;
@@ -115,9 +117,11 @@ pub struct ViewerApp {
     pub cleared_to_panel_fill: bool,
     /// Target weights at the playhead, as last drawn.
     pub weights: BTreeMap<String, f32>,
+    /// Live mode: the take running, or the take that is the unsaved line.
+    pub live: LiveMode,
     render_state: Option<egui_wgpu::RenderState>,
     clock: Box<dyn TimeSource>,
-    config_dir: PathBuf,
+    pub(crate) config_dir: PathBuf,
     recent: Recent,
     autosave: Autosave,
     pub(crate) status: (String, bool),
@@ -145,6 +149,7 @@ impl ViewerApp {
             control: ControlMode::default(),
             cleared_to_panel_fill: false,
             weights: BTreeMap::new(),
+            live: LiveMode::default(),
             render_state: render_state.cloned(),
             clock: config.clock,
             recent: Recent::load(&config.config_dir),
@@ -293,7 +298,7 @@ impl ViewerApp {
         }
     }
 
-    fn set_document(&mut self, doc: Document) {
+    pub(crate) fn set_document(&mut self, doc: Document) {
         // Generations keep rising across documents, so GPU meshes, textures and the control
         // rig built for the previous face are never mistaken for this one's.
         let (face_gen, audio_gen) = (self.doc.face_generation, self.doc.audio_generation);
@@ -394,6 +399,9 @@ impl ViewerApp {
     }
 
     pub fn save_as(&mut self, path: &Path) {
+        if self.live.is_unsaved_take(&self.doc) {
+            return self.save_take(path);
+        }
         let old_recovery = self.recovery_file();
         match self.doc.project.save(path) {
             Ok(()) => {
@@ -586,6 +594,16 @@ impl ViewerApp {
         }
     }
 
+    fn live_action(&mut self, a: LiveAction) {
+        match a {
+            LiveAction::Start => self.start_live(self.live.input.clone()),
+            LiveAction::Stop => self.stop_live(),
+            LiveAction::SaveTake => {
+                self.dialog = Dialog::SaveAs(self.doc.suggested_path().display().to_string());
+            }
+        }
+    }
+
     /// Draws one frame.
     pub fn ui(&mut self, ui: &mut Ui) {
         let ctx = ui.ctx().clone();
@@ -606,6 +624,7 @@ impl ViewerApp {
         self.handle_close(&ctx);
         self.handle_keys(&ctx);
         self.poll_analysis(&ctx);
+        self.tick_live(&ctx);
 
         let mut frame = egui::Frame::side_top_panel(ui.style());
         if self.cleared_to_panel_fill {
@@ -950,6 +969,9 @@ impl ViewerApp {
             if changed {
                 self.commit("Change playback settings", before);
             }
+            if let Some(a) = crate::live_panel::toggle(ui, &self.live) {
+                self.live_action(a);
+            }
             let mut on = self.control.enabled;
             if ui
                 .toggle_value(&mut on, "Control points")
@@ -1026,6 +1048,7 @@ impl ViewerApp {
                         crate::source::TrackOrigin::Pipeline => "α from analysis",
                         crate::source::TrackOrigin::Alignment => "α from alignment",
                         crate::source::TrackOrigin::Loudness => "α from loudness",
+                        crate::source::TrackOrigin::Live => "α from live input",
                     });
                 }
                 ui.separator();
@@ -1076,6 +1099,16 @@ impl ViewerApp {
 
     fn inspector(&mut self, ui: &mut Ui) {
         ui.heading("Inspector");
+        let unsaved_take = self.live.is_unsaved_take(&self.doc);
+        if self.live.is_live() || unsaved_take {
+            egui::CollapsingHeader::new("Live take")
+                .default_open(true)
+                .show(ui, |ui| {
+                    if let Some(a) = crate::live_panel::show(ui, &self.live, unsaved_take) {
+                        self.live_action(a);
+                    }
+                });
+        }
         egui::CollapsingHeader::new("Project")
             .default_open(true)
             .show(ui, |ui| {
@@ -1459,7 +1492,11 @@ impl ViewerApp {
             Dialog::SaveAs(path) => {
                 let mut go = None;
                 modal(ctx, "saveas", |ui| {
-                    ui.heading("Save project as");
+                    ui.heading(if self.live.is_unsaved_take(&self.doc) {
+                        "Save take as (its WAV goes beside the project)"
+                    } else {
+                        "Save project as"
+                    });
                     ui.add(egui::TextEdit::singleline(path).desired_width(480.0));
                     ui.horizontal(|ui| {
                         if ui.button("Save").clicked() {

@@ -111,7 +111,37 @@ pub struct Document {
 impl Document {
     /// Opens `project` (saved at `path`, if it has been) and loads its inputs.
     pub fn new(project: Project, path: Option<PathBuf>) -> Self {
-        let mut d = Self {
+        let mut d = Self::unloaded(project, path);
+        d.reload_inputs();
+        d
+    }
+
+    /// A live take being recorded: `project`'s face, mapping and calibration, no audio file
+    /// yet, and an empty track that the take fills ([`crate::live_mode`]).
+    pub fn live(project: Project) -> Self {
+        let mut d = Self::unloaded(project, None);
+        d.load_inputs();
+        d.problems.retain(|(k, _)| *k != InputKind::Audio);
+        d.requested = (d.project.phones_from, d.project.settings.fps);
+        d.track = Some(Track::zeros(d.project.settings.fps, 0, 0.0));
+        d.track_origin = Some(TrackOrigin::Live);
+        d
+    }
+
+    /// A finished take: `project` names its audio file; `track` is what the live analysis
+    /// gave, kept instead of analysing the audio again (until a change asks for an analysis).
+    pub fn from_take(project: Project, track: Track) -> Self {
+        let mut d = Self::unloaded(project, None);
+        d.load_inputs();
+        d.requested = (d.project.phones_from, d.project.settings.fps);
+        d.phones.clear();
+        d.track = Some(track);
+        d.track_origin = Some(TrackOrigin::Live);
+        d
+    }
+
+    fn unloaded(project: Project, path: Option<PathBuf>) -> Self {
+        Self {
             saved: project.clone(),
             project,
             path,
@@ -137,9 +167,7 @@ impl Document {
             },
             problems: Vec::new(),
             loaded: Vec::new(),
-        };
-        d.reload_inputs();
-        d
+        }
     }
 
     /// Reloads inputs if their paths changed (relink, undo of a relink). Returns true if it did.
@@ -151,6 +179,13 @@ impl Document {
         false
     }
 
+    /// Points the project at a copy of its audio (a take saved beside its project) without
+    /// loading or analysing it again: the samples are the same.
+    pub fn move_audio(&mut self, path: PathBuf) {
+        self.project.audio = Some(path);
+        self.loaded = self.input_paths();
+    }
+
     fn input_paths(&self) -> Vec<Option<PathBuf>> {
         InputKind::ALL
             .iter()
@@ -158,8 +193,13 @@ impl Document {
             .collect()
     }
 
-    /// Loads every input again, collecting problems instead of failing.
+    /// Loads every input again, collecting problems instead of failing, and analyses.
     pub fn reload_inputs(&mut self) {
+        self.load_inputs();
+        self.reanalyze();
+    }
+
+    fn load_inputs(&mut self) {
         self.problems.clear();
         self.loaded = self.input_paths();
         let p = self.project.clone();
@@ -263,7 +303,6 @@ impl Document {
                 }
             }
         }
-        self.reanalyze();
     }
 
     /// The analysis the project asks for, and where its phones come from when its transcript
@@ -389,6 +428,9 @@ impl Document {
             }
             (Some(PhoneSource::PhoneLoop), _) => {
                 "the audio alone (the bundled model's phone loop)".to_string()
+            }
+            (None, Some(TrackOrigin::Live)) => {
+                "the live analysis, as the take was heard".to_string()
             }
             (None, Some(TrackOrigin::Alignment)) => {
                 "the alignment file as read (the analysis failed)".to_string()

@@ -9,11 +9,17 @@
 //! kuchipaku_viewer::run(kuchipaku_viewer::ViewerOptions {
 //!     path: Some("line.kuchipaku.json".into()),
 //!     exit_after: None,
+//!     live: None,
 //! })?;
 //! # Ok::<(), kuchipaku_viewer::ViewerError>(())
 //! ```
 //!
 //! The window is [`app::ViewerApp`]; tests drive the same type through `egui_kittest`.
+//!
+//! Live mode (`kuchipaku viewer --live`, the toolbar's Live toggle) records a take from a
+//! microphone or a file played as if live: [`live`] runs the input and the streaming analyser on
+//! a thread, [`live_mode`] grows the take in the document each frame, [`take`] turns it into a
+//! track and a WAV, [`live_panel`] draws the toggle and the level meter.
 
 pub mod app;
 pub mod autosave;
@@ -26,12 +32,16 @@ pub mod face_render;
 pub mod face_view;
 pub mod fonts;
 pub mod history;
+pub mod live;
+pub mod live_mode;
+pub mod live_panel;
 pub mod playback;
 pub mod project;
 pub mod reanalysis;
 pub mod recent;
 pub mod source;
 pub mod spectrogram;
+pub mod take;
 pub mod timeline;
 pub mod transcript_panel;
 pub mod waveform;
@@ -50,6 +60,8 @@ pub struct ViewerOptions {
     /// Quit after this many seconds of looped playback and print the frames per second achieved
     /// (`viewer: 612 frames in 10.0 s = 61.2 fps`): the smoke test and the fps measurement.
     pub exit_after: Option<f64>,
+    /// Start a live take from this input (`--live`: the default device; `--live-input FILE`).
+    pub live: Option<live::LiveInput>,
 }
 
 /// Opens the viewer window and runs until it is closed.
@@ -67,7 +79,11 @@ pub fn run(opts: ViewerOptions) -> Result<()> {
         dithering: false,
         ..Default::default()
     };
-    let ViewerOptions { path, exit_after } = opts;
+    let ViewerOptions {
+        path,
+        exit_after,
+        live,
+    } = opts;
     eframe::run_native(
         "kuchipaku",
         native,
@@ -81,6 +97,9 @@ pub fn run(opts: ViewerOptions) -> Result<()> {
             };
             let mut app = ViewerApp::new(config, cc.wgpu_render_state.as_ref());
             app.cleared_to_panel_fill = true;
+            if let Some(input) = live {
+                app.start_live(input);
+            }
             Ok(Box::new(Window(app)))
         }),
     )

@@ -106,6 +106,8 @@ pub enum TrackOrigin {
     Alignment,
     /// Loudness only (no alignment): the mouth follows the envelope.
     Loudness,
+    /// A live take's frames, as the streaming analyser gave them while it was heard.
+    Live,
 }
 
 /// The speaker calibration the analysis uses, and where it came from (the inspector says).
