@@ -90,6 +90,23 @@ fn help_lists_every_subcommand_with_examples() {
 }
 
 #[test]
+fn viewer_live_flags_are_documented_and_exclusive() {
+    let o = run(bin().args(["viewer", "--help"]));
+    assert!(o.status.success());
+    let help = String::from_utf8_lossy(&o.stdout);
+    for flag in ["--live ", "--live-input <FILE>", "--exit-after"] {
+        assert!(help.contains(flag), "viewer --help lists {flag}: {help}");
+    }
+    let o = run(bin()
+        .args(["viewer", "--live", "--live-input"])
+        .arg(sample("spk1_s01.wav")));
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "usage error: {err}");
+    assert!(err.contains("cannot be used with"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
 fn analyze_csv_follows_the_frame_rate_and_the_vowels() {
     let dir = tempfile::tempdir().expect("tempdir");
     let out = dir.path().join("x.csv");

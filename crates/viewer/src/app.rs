@@ -119,6 +119,8 @@ pub struct ViewerApp {
     pub weights: BTreeMap<String, f32>,
     /// Live mode: the take running, or the take that is the unsaved line.
     pub live: LiveMode,
+    /// Counts documents opened, so a take can tell that another line replaced its own.
+    pub(crate) doc_serial: u64,
     render_state: Option<egui_wgpu::RenderState>,
     clock: Box<dyn TimeSource>,
     pub(crate) config_dir: PathBuf,
@@ -150,6 +152,7 @@ impl ViewerApp {
             cleared_to_panel_fill: false,
             weights: BTreeMap::new(),
             live: LiveMode::default(),
+            doc_serial: 0,
             render_state: render_state.cloned(),
             clock: config.clock,
             recent: Recent::load(&config.config_dir),
@@ -303,6 +306,7 @@ impl ViewerApp {
         // rig built for the previous face are never mistaken for this one's.
         let (face_gen, audio_gen) = (self.doc.face_generation, self.doc.audio_generation);
         self.doc = doc;
+        self.doc_serial += 1;
         self.doc.face_generation += face_gen;
         self.doc.audio_generation += audio_gen;
         self.control.invalidate();

@@ -152,20 +152,21 @@ impl LiveSession {
         let (tx, events) = channel();
         let stop = Arc::new(AtomicBool::new(false));
         let flag = Arc::clone(&stop);
+        let report = tx.clone();
         let spawned = std::thread::Builder::new()
             .name("kuchipaku-live".into())
             .spawn(move || record(open, &opts, &flag, &tx));
-        let mut session = Self {
+        if let Err(e) = spawned {
+            let _ = report.send(LiveEvent::Ended {
+                frames: Vec::new(),
+                error: Some(format!("cannot start the input thread ({e})")),
+            });
+        }
+        Self {
             events,
             stop,
             ended: false,
-        };
-        if let Err(e) = spawned {
-            // The receiver reports the thread as gone; say why here instead.
-            log::warn!("live: cannot start the input thread: {e}");
-            session.ended = true;
         }
-        session
     }
 
     /// Asks the take to end after the block being read; its `Ended` follows.

@@ -52,6 +52,8 @@ struct Running {
     stop_asked: Option<Instant>,
     /// Take length when the waveform's texture was last redrawn.
     drawn_s: f64,
+    /// The app's document count once the take's document is open.
+    serial: Option<u64>,
 }
 
 impl LiveMode {
@@ -140,6 +142,7 @@ impl ViewerApp {
             level: Level::SILENT,
             stop_asked: None,
             drawn_s: 0.0,
+            serial: None,
         });
     }
 
@@ -156,6 +159,11 @@ impl ViewerApp {
         let Some(r) = &mut self.live.session else {
             return;
         };
+        if r.serial.is_some_and(|s| s != self.doc_serial) {
+            // Another line was opened mid-take: the take ends and is kept in the takes folder.
+            r.session.stop();
+            return self.finish_take(None, false);
+        }
         let events = r.session.drain();
         let mut ended = None;
         let mut opened_now = false;
@@ -212,12 +220,15 @@ impl ViewerApp {
                 o.latency_s * 1000.0
             );
             self.set_document(doc);
+            if let Some(r) = &mut self.live.session {
+                r.serial = Some(self.doc_serial);
+            }
             self.playback.pause();
             self.info(msg);
         }
         self.follow_take();
         match ended {
-            Some(error) => self.finish_take(error),
+            Some(error) => self.finish_take(error, true),
             None => ctx.request_repaint(),
         }
     }
@@ -250,8 +261,9 @@ impl ViewerApp {
     }
 
     /// The take ended (`error`: why, when it failed): written to the takes folder, it becomes
-    /// the line. Nothing heard is dropped; an input that never opened leaves the line as it is.
-    fn finish_take(&mut self, error: Option<String>) {
+    /// the line (`as_line`; else the line open now stays). Nothing heard is dropped; an input
+    /// that never opened leaves the line as it is.
+    fn finish_take(&mut self, error: Option<String>, as_line: bool) {
         let Some(r) = self.live.session.take() else {
             return;
         };
@@ -277,6 +289,17 @@ impl ViewerApp {
         if written.is_ok() {
             project.audio = Some(wav.clone());
         }
+        let secs = take.duration();
+        if !as_line {
+            match written {
+                Ok(()) => self.info(format!(
+                    "Live: another line was opened; the take ({secs:.1} s) is kept as {}",
+                    wav.display()
+                )),
+                Err(e) => self.live_error(format!("Live: the take could not be kept: {e}")),
+            }
+            return;
+        }
         let mut doc = Document::from_take(project, take.track());
         if let Err(e) = &written {
             // The take stays in memory: Save take… can still write it.
@@ -293,7 +316,6 @@ impl ViewerApp {
         doc.saved = Project::default();
         self.live.unsaved_take = written.is_ok().then(|| wav.clone());
         self.set_document(doc);
-        let secs = take.duration();
         match (error, written) {
             (Some(e), _) => self.live_error(format!(
                 "Live input failed: {e}. The take so far ({secs:.1} s) is kept as the line"

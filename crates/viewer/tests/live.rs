@@ -430,3 +430,33 @@ fn the_live_toggle_records_the_chosen_input_until_it_is_pressed_again() {
     assert_eq!(app.doc.track_origin, Some(TrackOrigin::Live));
     assert!(!app.status().1, "{:?}", app.status());
 }
+
+#[test]
+fn opening_another_line_mid_take_ends_the_take_and_keeps_it_in_the_takes_folder() {
+    let fx = fixture();
+    let mut h = harness(&fx);
+    let gate = Gate::default();
+    h.state_mut()
+        .start_live_from("spk1_s01.wav (test)".into(), gate.opener());
+    gate.allow(50);
+    step_until(&mut h, "0.5 s heard", |a| heard_blocks(a) == 50);
+    let project = fx.project.clone();
+    h.state_mut().open(&project);
+    step_until(&mut h, "the take to end", |a| !a.live.is_live());
+    gate.allow(1000);
+    h.run_steps(2);
+    let app = h.state();
+    assert_eq!(app.doc.path.as_deref(), Some(fx.project.as_path()));
+    let (msg, is_error) = app.status();
+    assert!(
+        !is_error && msg.contains("the take (0.5 s) is kept as"),
+        "{msg}"
+    );
+    let takes: Vec<PathBuf> = std::fs::read_dir(fx.dir.path().join("config/takes"))
+        .expect("the takes folder")
+        .map(|e| e.expect("entry").path())
+        .collect();
+    assert_eq!(takes.len(), 1, "{takes:?}");
+    let kept = kuchipaku_analysis::audio::read_audio(&takes[0]).expect("the take");
+    assert_eq!(kept.samples.len(), 50 * BLOCK);
+}
