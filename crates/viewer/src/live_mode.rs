@@ -211,14 +211,7 @@ impl ViewerApp {
                 channels: 0,
                 latency_s: 0.0,
             });
-            let msg = format!(
-                "Live: {}, {} Hz × {} channel(s); the face lags the voice by {:.0} ms plus a \
-                 block",
-                r.name,
-                o.rate,
-                o.channels,
-                o.latency_s * 1000.0
-            );
+            let msg = format!("Live: {}, {} Hz × {}", r.name, o.rate, o.channels);
             self.set_document(doc);
             if let Some(r) = &mut self.live.session {
                 r.serial = Some(self.doc_serial);
