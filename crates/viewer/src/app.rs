@@ -447,6 +447,7 @@ impl ViewerApp {
 
     /// Deletes the recovery file when the document is clean (on a normal exit).
     pub fn on_exit(&mut self) {
+        self.keep_take_on_exit();
         if !self.doc.is_dirty() {
             let _ = std::fs::remove_file(self.recovery_file());
         }

@@ -56,6 +56,50 @@ struct Running {
     serial: Option<u64>,
 }
 
+impl Running {
+    /// Drains the session into the take: whether the input opened in these events, and
+    /// `Some(error)` once it ended.
+    fn take_events(&mut self) -> (bool, Option<Option<String>>) {
+        let mut opened_now = false;
+        let mut ended = None;
+        for e in self.session.drain() {
+            match e {
+                LiveEvent::Opened {
+                    rate,
+                    channels,
+                    latency_s,
+                } => {
+                    self.opened = Some(Opened {
+                        rate,
+                        channels,
+                        latency_s,
+                    });
+                    self.take = Some(Take::new(rate, self.template.settings.fps));
+                    opened_now = true;
+                }
+                LiveEvent::Block {
+                    mono,
+                    level,
+                    frames,
+                } => {
+                    self.level = level;
+                    if let Some(t) = &mut self.take {
+                        t.samples.extend_from_slice(&mono);
+                        t.frames.extend_from_slice(&frames);
+                    }
+                }
+                LiveEvent::Ended { frames, error } => {
+                    if let Some(t) = &mut self.take {
+                        t.frames.extend_from_slice(&frames);
+                    }
+                    ended = Some(error);
+                }
+            }
+        }
+        (opened_now, ended)
+    }
+}
+
 impl LiveMode {
     /// Whether a take is running (opening, recording or stopping).
     pub fn is_live(&self) -> bool {
@@ -164,43 +208,7 @@ impl ViewerApp {
             r.session.stop();
             return self.finish_take(None, false);
         }
-        let events = r.session.drain();
-        let mut ended = None;
-        let mut opened_now = false;
-        for e in events {
-            match e {
-                LiveEvent::Opened {
-                    rate,
-                    channels,
-                    latency_s,
-                } => {
-                    r.opened = Some(Opened {
-                        rate,
-                        channels,
-                        latency_s,
-                    });
-                    r.take = Some(Take::new(rate, r.template.settings.fps));
-                    opened_now = true;
-                }
-                LiveEvent::Block {
-                    mono,
-                    level,
-                    frames,
-                } => {
-                    r.level = level;
-                    if let Some(t) = &mut r.take {
-                        t.samples.extend_from_slice(&mono);
-                        t.frames.extend_from_slice(&frames);
-                    }
-                }
-                LiveEvent::Ended { frames, error } => {
-                    if let Some(t) = &mut r.take {
-                        t.frames.extend_from_slice(&frames);
-                    }
-                    ended = Some(error);
-                }
-            }
-        }
+        let (opened_now, mut ended) = r.take_events();
         if ended.is_none() && r.stop_asked.is_some_and(|t| t.elapsed() > STOP_GRACE) {
             ended = Some(Some("the input did not stop when asked".into()));
         }
@@ -224,6 +232,16 @@ impl ViewerApp {
             Some(error) => self.finish_take(error, true),
             None => ctx.request_repaint(),
         }
+    }
+
+    /// The viewer is closing mid-take: what was heard so far is written to the takes folder.
+    pub fn keep_take_on_exit(&mut self) {
+        let Some(r) = &mut self.live.session else {
+            return;
+        };
+        r.session.stop();
+        r.take_events();
+        self.finish_take(None, false);
     }
 
     /// The document shows the take so far: its track and waveform grow, the playhead (and so
@@ -285,10 +303,11 @@ impl ViewerApp {
         let secs = take.duration();
         if !as_line {
             match written {
-                Ok(()) => self.info(format!(
-                    "Live: another line was opened; the take ({secs:.1} s) is kept as {}",
-                    wav.display()
-                )),
+                Ok(()) => {
+                    let msg = format!("Live: the take ({secs:.1} s) is kept as {}", wav.display());
+                    log::info!("{msg}");
+                    self.info(msg);
+                }
                 Err(e) => self.live_error(format!("Live: the take could not be kept: {e}")),
             }
             return;

@@ -460,3 +460,24 @@ fn opening_another_line_mid_take_ends_the_take_and_keeps_it_in_the_takes_folder(
     let kept = kuchipaku_analysis::audio::read_audio(&takes[0]).expect("the take");
     assert_eq!(kept.samples.len(), 50 * BLOCK);
 }
+
+#[test]
+fn closing_the_viewer_mid_take_keeps_the_take_in_the_takes_folder() {
+    let fx = fixture();
+    let mut h = harness(&fx);
+    let gate = Gate::default();
+    h.state_mut()
+        .start_live_from("spk1_s01.wav (test)".into(), gate.opener());
+    gate.allow(30);
+    step_until(&mut h, "0.3 s heard", |a| heard_blocks(a) == 30);
+    h.state_mut().on_exit();
+    gate.allow(1000);
+    assert!(!h.state().live.is_live());
+    let takes: Vec<PathBuf> = std::fs::read_dir(fx.dir.path().join("config/takes"))
+        .expect("the takes folder")
+        .map(|e| e.expect("entry").path())
+        .collect();
+    assert_eq!(takes.len(), 1, "{takes:?}");
+    let kept = kuchipaku_analysis::audio::read_audio(&takes[0]).expect("the take");
+    assert_eq!(kept.samples.len(), 30 * BLOCK);
+}
