@@ -481,3 +481,62 @@ fn closing_the_viewer_mid_take_keeps_the_take_in_the_takes_folder() {
     let kept = kuchipaku_analysis::audio::read_audio(&takes[0]).expect("the take");
     assert_eq!(kept.samples.len(), 30 * BLOCK);
 }
+
+#[test]
+fn a_capture_device_records_a_take_through_alsa() {
+    // ALSA's `null` device: a real capture stream (opening, the rate and channel request,
+    // blocking reads) that hears silence, so no sound card is needed.
+    let fx = fixture();
+    let mut h = harness(&fx);
+    h.state_mut().start_live(LiveInput::Device {
+        library: kuchipaku_audio::LIBRARY.into(),
+        device: "null".into(),
+    });
+    step_until(&mut h, "the device to open or fail", |a| {
+        heard_blocks(a) >= 30 || !a.live.is_live()
+    });
+    let (msg, _) = h.state().status();
+    if msg.contains("could not be loaded") {
+        let why = format!("skipped: {msg} (install libasound2 to run this test)");
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "{why}, and CI must run it"
+        );
+        eprintln!("{why}");
+        return;
+    }
+    let opened = h.state().live.opened().expect("the device opened");
+    h.state_mut().stop_live();
+    step_until(&mut h, "the take to end", |a| !a.live.is_live());
+    h.run_steps(2);
+    let app = h.state();
+    assert!(!app.status().1, "{:?}", app.status());
+    let audio = app.doc.audio.as_ref().expect("the take");
+    assert_eq!(audio.rate, opened.rate);
+    assert!(audio.duration() >= 0.3, "{} s", audio.duration());
+    assert!(audio.samples.iter().all(|s| *s == 0.0), "silence");
+    let track = app.doc.track.as_ref().expect("its track");
+    assert_eq!(
+        track.len(),
+        (audio.duration() * 60.0 - 1e-9).ceil() as usize
+    );
+    // The frames are the offline analysis of the audio kept.
+    let kept = app.doc.project.audio.as_ref().expect("the take's file");
+    let offline = analyze_acoustic_file(
+        kept,
+        &AcousticOptions {
+            fps: 60.0,
+            ..AcousticOptions::default()
+        },
+    )
+    .expect("offline analysis");
+    assert_eq!(track.len(), offline.len());
+    let worst = track
+        .weights
+        .iter()
+        .flatten()
+        .zip(offline.weights.iter().flatten())
+        .map(|(a, b)| (a - b).abs())
+        .fold(0f32, f32::max);
+    assert!(worst <= 1e-6, "largest difference {worst}");
+}
