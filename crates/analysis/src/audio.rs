@@ -91,7 +91,9 @@ fn collect(mut reader: AudioReader, name: &Path) -> Result<Audio> {
     // The header's length (never trusted beyond a cap: a corrupt one must not allocate GBs).
     let hint = reader.len_hint().unwrap_or(0).min(1 << 26) as usize;
     let mut samples = Vec::with_capacity(hint);
-    while let Some(block) = reader.next_block(1 << 16)? {
+    // Blocks small enough for the allocator to reuse one buffer (a fresh mapping per block
+    // was most of reading's page faults).
+    while let Some(block) = reader.next_block(1 << 13)? {
         samples.extend_from_slice(&block);
     }
     if samples.is_empty() {

@@ -543,15 +543,53 @@ fn push_fixed(out: &mut String, x: f64, decimals: u32) {
         let _ = write!(out, "{x:.prec$}", prec = decimals as usize);
         return;
     }
-    if x < 0.0 {
+    if x.is_sign_negative() {
         out.push('-');
     }
-    let v = v.abs() as u64;
-    let _ = write!(
-        out,
-        "{}.{:0width$}",
-        v / scale,
-        v % scale,
-        width = decimals as usize
-    );
+    // Digits by hand: `write!` with `Display for u64` was a quarter of the CSV's time.
+    let mut v = v.abs() as u64;
+    let mut digits = [0u8; 24];
+    let mut k = digits.len();
+    let mut written = 0;
+    while written <= decimals || v > 0 {
+        if written == decimals && decimals > 0 {
+            k -= 1;
+            digits[k] = b'.';
+        }
+        k -= 1;
+        digits[k] = b'0' + (v % 10) as u8;
+        v /= 10;
+        written += 1;
+    }
+    out.extend(digits[k..].iter().map(|&b| char::from(b)));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::push_fixed;
+
+    #[test]
+    fn fixed_point_text_is_what_format_writes() {
+        // What the CSV holds: f32 formants, bandwidths and levels at 1 and 2 decimals, frame
+        // centres (seconds, f64) at 6.
+        let mut cells: Vec<f64> = [0.0f32, -0.0, 0.004, -0.004, 0.5, 1.25, 12345.678, -98.765]
+            .map(f64::from)
+            .to_vec();
+        let mut x = 0.123_456_7f64;
+        for _ in 0..20_000 {
+            x = (x * 9301.0 + 49297.0) % 233_280.0;
+            cells.push(f64::from((x / 233_280.0 * 8000.0 - 120.0) as f32));
+        }
+        let times = (0..100_000).map(|i| (i as f64 + 0.5) * 0.01);
+        let cases = cells
+            .iter()
+            .flat_map(|&v| [(v, 0), (v, 1), (v, 2)])
+            .chain(times.map(|t| (t, 6)));
+        for (v, decimals) in cases {
+            let mut out = String::new();
+            push_fixed(&mut out, v, decimals);
+            let want = format!("{v:.prec$}", prec = decimals as usize);
+            assert_eq!(out, want, "{v} at {decimals} decimals");
+        }
+    }
 }

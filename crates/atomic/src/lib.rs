@@ -3,7 +3,9 @@
 //! The one way kuchipaku writes a file: the bytes go to a hidden sibling (`dir/.name.tmp-PID`),
 //! which is then renamed over the target. A reader, a crash or an error mid-write sees the old
 //! file or the whole new one, never a part; on error the sibling is removed and the target is
-//! untouched.
+//! untouched. A link to a file replaces the file and keeps the link; something that is not a
+//! regular file (`-o /dev/stdout`, a named pipe) is written into directly, since there is nothing
+//! to rename over.
 //!
 //! How hard to insist that the new bytes reach the disk is the caller's choice
 //! ([`Durability`]): an artist's project is forced to disk before the rename; a result file
@@ -42,6 +44,18 @@ pub fn write(
     durability: Durability,
     write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
 ) -> io::Result<()> {
+    let resolved;
+    let path = match fs::metadata(path) {
+        // `-o /dev/stdout`, a named pipe, a device: nothing to rename over (renaming would
+        // replace the device's name with a plain file), so the bytes go straight in.
+        Ok(meta) if !meta.is_file() => return write_in_place(path, write),
+        // A link to a file: the file is replaced, the link stays.
+        Ok(_) if fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink()) => {
+            resolved = fs::canonicalize(path)?;
+            resolved.as_path()
+        }
+        _ => path,
+    };
     let tmp = temp_path(path);
     let result = (|| {
         let mut out = BufWriter::new(File::create(&tmp)?);
@@ -65,6 +79,16 @@ pub fn write(
         }
     }
     Ok(())
+}
+
+/// Writes into something that is not a regular file (a pipe, a terminal, `/dev/null`).
+fn write_in_place(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+) -> io::Result<()> {
+    let mut out = BufWriter::new(fs::OpenOptions::new().write(true).open(path)?);
+    write(&mut out)?;
+    out.flush()
 }
 
 /// [`write`] for bytes already in memory.
@@ -136,6 +160,30 @@ mod tests {
         let err = write_bytes(&p, b"x", Durability::Synced).expect_err("no folder");
         assert_eq!(err.kind(), io::ErrorKind::NotFound);
         assert!(entries(dir.path()).is_empty());
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_device_or_a_link_keeps_its_name() {
+        // `-o /dev/null` (or /dev/stdout): written into, never renamed over.
+        write_bytes(Path::new("/dev/null"), b"x", Durability::Synced).expect("/dev/null");
+        let meta = fs::symlink_metadata("/dev/null").expect("/dev/null is still there");
+        assert!(!meta.is_file(), "/dev/null was replaced by a file");
+
+        let dir = tempfile::tempdir().expect("tempdir");
+        let file = dir.path().join("real.csv");
+        let link = dir.path().join("link.csv");
+        fs::write(&file, b"old").expect("seed");
+        std::os::unix::fs::symlink(&file, &link).expect("symlink");
+        write_bytes(&link, b"new", Durability::Renamed).expect("through the link");
+        assert!(
+            fs::symlink_metadata(&link)
+                .expect("link")
+                .file_type()
+                .is_symlink()
+        );
+        assert_eq!(fs::read(&file).expect("read"), b"new");
+        assert_eq!(entries(dir.path()), ["link.csv", "real.csv"]);
     }
 
     #[test]

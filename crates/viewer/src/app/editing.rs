@@ -1,0 +1,194 @@
+//! Changes to the document: one commit (undo snapshot + autosave + re-composition) for every edit,
+//! the keyboard, keys, control points and target tweaks.
+
+use super::*;
+
+impl ViewerApp {
+    /// Records an edit whose previous state was `before` (nothing if nothing changed).
+    pub fn commit(&mut self, label: impl Into<String>, before: Project) {
+        let label = label.into();
+        if self
+            .history
+            .record_if_changed(label.clone(), before, &self.doc.project)
+        {
+            self.after_change();
+            self.info(label);
+        }
+    }
+
+    pub(super) fn commit_scene(&mut self, label: String, before: Scene) {
+        let mut p = self.doc.project.clone();
+        p.scene = before;
+        self.commit(label, p);
+    }
+
+    pub(super) fn after_change(&mut self) {
+        let reloaded = self.doc.sync_inputs();
+        if reloaded {
+            self.control.invalidate();
+            self.load_playback();
+        } else if self.doc.needs_analysis() {
+            self.doc.reanalyze_in_background();
+        }
+        self.playback.set_speed(self.doc.project.settings.speed);
+        self.playback.set_loop(self.doc.project.settings.loop_range);
+        edit::prune(&self.doc.project.scene, &mut self.timeline.selection);
+        // An undone "add curve" takes its lane away: key γ again rather than recreate it.
+        if edit::curve(&self.doc.project.scene, &self.timeline.active).is_none() {
+            self.timeline.active = CurveId::Gamma;
+        }
+    }
+
+    pub fn undo(&mut self) {
+        if let Some(l) = self.history.undo(&mut self.doc.project) {
+            self.after_change();
+            self.info(format!("Undid {l}"));
+        }
+    }
+
+    pub fn redo(&mut self) {
+        if let Some(l) = self.history.redo(&mut self.doc.project) {
+            self.after_change();
+            self.info(format!("Redid {l}"));
+        }
+    }
+
+    pub(super) fn handle_keys(&mut self, ctx: &egui::Context) {
+        let typing = ctx.egui_wants_keyboard_input();
+        if ctx.input_mut(|i| i.consume_shortcut(&SAVE)) {
+            self.save();
+        }
+        if typing {
+            return;
+        }
+        if ctx.input_mut(|i| i.consume_shortcut(&REDO) || i.consume_shortcut(&REDO2)) {
+            self.redo();
+        }
+        if ctx.input_mut(|i| i.consume_shortcut(&UNDO)) {
+            self.undo();
+        }
+        if ctx.input_mut(|i| i.consume_shortcut(&OPEN)) {
+            self.dialog = Dialog::Open(String::new());
+        }
+        let (space, insert, delete, home, end, left, right, f1) = ctx.input_mut(|i| {
+            (
+                i.consume_key(Modifiers::NONE, Key::Space),
+                i.consume_key(Modifiers::NONE, Key::I),
+                i.consume_key(Modifiers::NONE, Key::Delete)
+                    || i.consume_key(Modifiers::NONE, Key::Backspace),
+                i.consume_key(Modifiers::NONE, Key::Home),
+                i.consume_key(Modifiers::NONE, Key::End),
+                i.consume_key(Modifiers::NONE, Key::ArrowLeft),
+                i.consume_key(Modifiers::NONE, Key::ArrowRight),
+                i.consume_key(Modifiers::NONE, Key::F1),
+            )
+        });
+        if space {
+            self.playback.toggle();
+        }
+        if insert {
+            self.insert_key();
+        }
+        if delete {
+            self.delete_keys();
+        }
+        let frame = 1.0 / self.doc.project.settings.fps;
+        if home {
+            self.playback.seek(0.0);
+        }
+        if end {
+            self.playback.seek(self.playback.duration());
+        }
+        if left || right {
+            let t = self.playback.position() + if right { frame } else { -frame };
+            self.playback.seek(t);
+        }
+        if f1 {
+            self.show_help = !self.show_help;
+        }
+    }
+
+    /// `I`: a key on the active curve at the playhead.
+    pub fn insert_key(&mut self) {
+        let t = self.playback.position();
+        let snap = self
+            .doc
+            .project
+            .settings
+            .snap_to_frames
+            .then_some(self.doc.project.settings.fps);
+        if let Some((label, before)) = self
+            .timeline
+            .insert_at(&mut self.doc.project.scene, t, snap)
+        {
+            self.commit_scene(label, before);
+        }
+    }
+
+    pub fn delete_keys(&mut self) {
+        if let Some((label, before)) = self.timeline.delete_selected(&mut self.doc.project.scene) {
+            self.commit_scene(label, before);
+        }
+    }
+
+    /// A control point dragged in the face view: keys its x/y offsets at the playhead (on a
+    /// frame centre when snapping), one undo step per drag.
+    pub(super) fn drag_control_point(&mut self, d: crate::face_view::PointDrag, t: f64) {
+        let s = &self.doc.project.settings;
+        let t = if s.snap_to_frames {
+            edit::snap_to_frame(t, s.fps)
+        } else {
+            t
+        };
+        if let Some((label, before)) =
+            self.control
+                .drag(&mut self.doc.project.scene, d.point, d.delta, t, d.finished)
+        {
+            self.commit_scene(label, before);
+        }
+    }
+
+    /// Adds a ΔM offset curve (constant 0) for morph target `name` and makes it the active
+    /// curve, so `I` and double-clicks key it.
+    pub fn add_target_tweak(&mut self, name: &str) {
+        if self.doc.project.scene.target_tweaks.contains_key(name) {
+            return;
+        }
+        let before = self.doc.project.clone();
+        self.doc
+            .project
+            .scene
+            .target_tweaks
+            .insert(name.to_string(), kuchipaku_morph::Curve::constant(0.0));
+        let id = CurveId::Target(name.to_string());
+        self.timeline.active = id.clone();
+        self.commit(format!("Add {}", id.label()), before);
+    }
+
+    /// Turns control-point mode on or off.
+    pub fn set_control_mode(&mut self, on: bool) {
+        self.control.enabled = on;
+        if on {
+            let face = self
+                .doc
+                .face
+                .as_ref()
+                .map(|f| (f, self.doc.face_generation));
+            self.control
+                .ensure(face, self.doc.mapping.as_ref(), &self.doc.project.scene);
+            match &self.control.error {
+                Some(e) => self.status = (e.clone(), true),
+                None => self.info("Control points: drag one to key its offset at the playhead"),
+            }
+        }
+    }
+
+    /// Numeric entry changes a value every frame of a drag: one undo step for the whole drag.
+    pub(crate) fn commit_merged(&mut self, label: &str, before: Project, pointer_held: bool) {
+        if pointer_held && self.history.undo_label() == Some(label) {
+            self.after_change();
+            return;
+        }
+        self.commit(label, before);
+    }
+}
