@@ -55,7 +55,9 @@ fn record(
     let Some((speaker, weights)) = speakers.iter().next() else {
         let failed = assets.load_state(&scene.0).is_failed();
         if failed || goal.started.elapsed() > LOAD_TIMEOUT {
-            error!("the face never spoke: its glTF failed to load, or no mesh has targets the mapping moves");
+            error!(
+                "the face never spoke: its glTF failed to load, or no mesh has targets the mapping moves"
+            );
             exit.write(AppExit::error());
         }
         return;

@@ -6,17 +6,20 @@
 //! |---|---|
 //! | [`speaker`] | the kuchipaku part: [`LipsyncPlugin`], a [`Speaker`] per face node, the per-frame system |
 //! | [`clock`] | [`AudioClock`]: the sound device's position, or a silent or stepped clock |
-//! | [`headless`] | `--frames N`: no window, no GPU, the weights printed and kept |
+//! | [`headless`] | `--frames N`: no window, the weights printed and kept |
+//! | [`registry`] | the reflected types of a glTF scene (Bevy's default features are off) |
 
 pub mod clock;
 pub mod headless;
+pub mod registry;
 pub mod speaker;
 
 pub use clock::AudioClock;
 pub use headless::{FaceScene, HeadlessPlugin, Recorded};
-pub use speaker::{LipsyncPlugin, Line, Speaker};
+pub use speaker::{Line, LipsyncPlugin, Speaker};
 
 use bevy::core_pipeline::tonemapping::Tonemapping;
+use bevy::log::LogPlugin;
 use bevy::prelude::*;
 use bevy::render::RenderPlugin;
 use bevy::render::settings::WgpuSettings;
@@ -97,7 +100,8 @@ pub fn app(options: &Options) -> Result<App, Error> {
                 .add_systems(Startup, spawn_camera);
         }
         Some(frames) => {
-            // No window, no event loop and no GPU device: the render plugins stay inert.
+            // No window, no event loop and no GPU device: the render plugins stay inert (the
+            // scene's types are registered by `registry`, so the glTF scene still spawns).
             let window = WindowPlugin {
                 primary_window: None,
                 exit_condition: ExitCondition::DontExit,
@@ -116,6 +120,12 @@ pub fn app(options: &Options) -> Result<App, Error> {
                     .set(assets)
                     .set(window)
                     .set(render)
+                    .set(LogPlugin {
+                        // Without a renderer Bevy says so at every start; that is the point here.
+                        filter: "warn,bevy_render=off,bevy_gltf=error,kuchipaku_example_bevy=info"
+                            .into(),
+                        ..default()
+                    })
                     .disable::<WinitPlugin>(),
             )
             .insert_resource(AudioClock::Stepped(0))
@@ -129,7 +139,7 @@ pub fn app(options: &Options) -> Result<App, Error> {
     app.world_mut().spawn(WorldAssetRoot(scene.clone()));
     app.insert_resource(FaceScene(scene))
         .insert_resource(Line { track, mapping })
-        .add_plugins(LipsyncPlugin);
+        .add_plugins((registry::SceneTypesPlugin, LipsyncPlugin));
     Ok(app)
 }
 

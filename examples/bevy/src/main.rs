@@ -34,7 +34,9 @@ fn parse(mut args: impl Iterator<Item = String>) -> Result<Options, kuchipaku_ex
                 let n = args.next().ok_or("--frames needs a number")?;
                 options.frames = Some(n.parse().map_err(|e| format!("--frames {n}: {e}"))?);
             }
-            "--mapping" => options.mapping = Some(args.next().ok_or("--mapping needs a file")?.into()),
+            "--mapping" => {
+                options.mapping = Some(args.next().ok_or("--mapping needs a file")?.into())
+            }
             "-h" | "--help" => {
                 return Err(
                     "usage: [--frames N] [--mapping face.mapping.json] [face.glb [track.json [line.wav]]]"

@@ -46,11 +46,14 @@ impl Plugin for LipsyncPlugin {
     }
 }
 
+/// Nodes [`attach_speakers`] has not decided on yet.
+type NotYetSeen = (Without<Speaker>, Without<NotSpeaking>);
+
 /// The glTF loader puts `MorphWeights` on each node whose mesh has morph targets, with a handle
 /// to its first primitive; the target names come from that mesh (`mesh.extras.targetNames`).
 fn attach_speakers(
     mut commands: Commands,
-    nodes: Query<(Entity, &MorphWeights, Option<&Name>), (Without<Speaker>, Without<NotSpeaking>)>,
+    nodes: Query<(Entity, &MorphWeights, Option<&Name>), NotYetSeen>,
     meshes: Res<Assets<Mesh>>,
     line: Res<Line>,
     mut clock: ResMut<AudioClock>,
@@ -104,7 +107,10 @@ fn drive_morph_weights(
         return;
     }
     let mut t = clock.now();
-    let duration = speakers.iter().map(|(s, _)| s.line.duration()).fold(0.0, f64::max);
+    let duration = speakers
+        .iter()
+        .map(|(s, _)| s.line.duration())
+        .fold(0.0, f64::max);
     if t > duration + LOOP_PAUSE_S {
         clock.restart();
         t = clock.now();

@@ -25,7 +25,17 @@ fn the_bundled_face_says_the_sample_line() {
     let (lo, hi) = opening
         .iter()
         .fold((f32::MAX, f32::MIN), |(lo, hi), &w| (lo.min(w), hi.max(w)));
-    assert!(hi - lo > 0.1, "the jaw moves in 1.5 s of speech: {lo}..{hi}");
-    let changed = recorded.frames.windows(2).filter(|p| p[0].1 != p[1].1).count();
-    assert!(changed > 10, "weights change from frame to frame ({changed} of {frames})");
+    assert!(
+        hi - lo > 0.1,
+        "the jaw moves in 1.5 s of speech: {lo}..{hi}"
+    );
+    let changed = recorded
+        .frames
+        .windows(2)
+        .filter(|p| p[0].1 != p[1].1)
+        .count();
+    assert!(
+        changed > 10,
+        "weights change from frame to frame ({changed} of {frames})"
+    );
 }
