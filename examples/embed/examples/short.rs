@@ -19,7 +19,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut weights = vec![0.0; line.target_count()];
     for frame in 0..(line.duration() * 60.0).ceil() as usize {
         line.write(frame as f64 / 60.0, &mut weights)?; // no allocation, no lookups
-        renderer.render(&weights, &[])?.save(format!("{out}/{frame:04}.png"))?;
+        let image = renderer.render(&weights, &[])?;
+        image.save(format!("{out}/{frame:04}.png"))?;
     }
     println!("{out}/: {} frames", (line.duration() * 60.0).ceil());
     Ok(())
