@@ -34,6 +34,10 @@ impl Default for ClosureOptions {
     }
 }
 
+/// The lowest speech level the tracker assumes (dBFS): 25 dB under a line that peaks at
+/// −40 dBFS, 55 dB over digital silence.
+pub const LEVEL_FLOOR_DB: f32 = -65.0;
+
 /// Running speech level: follows peaks at once, falls slowly. Causal, so streaming equals offline.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LevelTracker {
@@ -51,11 +55,17 @@ impl LevelTracker {
     }
 
     /// Updates with one frame's loudness and returns the level.
+    ///
+    /// The level decays towards quieter speech, but never below [`LEVEL_FLOOR_DB`]: in a long
+    /// stretch of digital silence (a muted microphone, a pause in a take) it would otherwise
+    /// sink to the silence itself, which would then read as speech at its own level.
     pub fn update(&mut self, loudness_db: f32) -> f32 {
         let l = match self.level {
             None if loudness_db > -60.0 => loudness_db,
             None => return -30.0,
-            Some(prev) => loudness_db.max(prev - self.decay_per_frame),
+            Some(prev) => loudness_db
+                .max(prev - self.decay_per_frame)
+                .max(LEVEL_FLOOR_DB),
         };
         self.level = Some(l);
         l
