@@ -5,6 +5,7 @@
 
 use crate::control_mode::{self, ControlFrame, Projector};
 use crate::face_render::{self, FaceCallback, SharedStatus};
+use crate::theme;
 use egui::{Align2, Color32, FontId, Pos2, Rect, Sense, Shape, Stroke, Ui, Vec2, pos2};
 use kuchipaku_morph::{Camera, Face};
 use std::collections::BTreeMap;
@@ -181,7 +182,7 @@ impl FaceView {
                 painter.image(texture, rect, uv, Color32::WHITE);
             }
             None => {
-                painter.rect_filled(rect, 0.0, Color32::from_rgb(23, 25, 31));
+                painter.rect_filled(rect, 0.0, theme::FACE_BACK);
                 draw_diagram(&painter, rect, input.weights, self.camera.zoom);
             }
         }
@@ -191,7 +192,7 @@ impl FaceView {
                 Align2::LEFT_BOTTOM,
                 format!("face renderer: {e}"),
                 FontId::proportional(12.0),
-                Color32::from_rgb(255, 120, 100),
+                theme::FACE_ERROR,
             );
         }
         painter.text(
@@ -199,7 +200,7 @@ impl FaceView {
             Align2::LEFT_TOP,
             input.caption,
             FontId::monospace(12.0),
-            Color32::from_gray(210),
+            theme::FACE_TEXT,
         );
         let mut top: Vec<(&String, &f32)> =
             input.weights.iter().filter(|(_, w)| **w > 0.01).collect();
@@ -210,7 +211,7 @@ impl FaceView {
                 Align2::RIGHT_TOP,
                 format!("{name} {w:.2}"),
                 FontId::monospace(11.0),
-                Color32::from_gray(170),
+                theme::FACE_TEXT_DIM,
             );
         }
         self.points.clear();
@@ -225,11 +226,11 @@ impl FaceView {
                 let active = out.is_some_and(|d| d.point == j)
                     || hover.is_some_and(|h| h.distance(s) <= HANDLE_RADIUS);
                 let fill = if active {
-                    Color32::from_rgb(255, 210, 90)
+                    theme::HANDLE_ACTIVE
                 } else {
-                    Color32::from_rgb(90, 200, 255)
+                    theme::HANDLE
                 };
-                painter.circle(s, 4.5, fill, Stroke::new(1.5, Color32::from_gray(20)));
+                painter.circle(s, 4.5, fill, Stroke::new(1.5, theme::HANDLE_OUTLINE));
             }
         }
         resp.on_hover_text(if handles.is_some() {
@@ -251,8 +252,8 @@ fn draw_diagram(p: &egui::Painter, rect: Rect, w: &BTreeMap<String, f32>, zoom: 
     };
     let c = rect.center();
     let s = rect.height().min(rect.width()) * 0.42 * zoom.clamp(0.2, 5.0);
-    let skin = Color32::from_rgb(200, 160, 140);
-    let dark = Color32::from_rgb(60, 30, 30);
+    let skin = theme::SKETCH_SKIN;
+    let dark = theme::SKETCH_DARK;
     let ellipse = |center: Pos2, rx: f32, ry: f32, n: usize| -> Vec<Pos2> {
         (0..n)
             .map(|i| {
@@ -270,7 +271,7 @@ fn draw_diagram(p: &egui::Painter, rect: Rect, w: &BTreeMap<String, f32>, zoom: 
             48,
         ),
         skin,
-        Stroke::new(1.0, Color32::from_rgb(150, 110, 95)),
+        Stroke::new(1.0, theme::SKETCH_OUTLINE),
     ));
     // Eyes and brows.
     let blink = g(&["eyeBlink_L", "eyeBlink_R"]);
@@ -291,7 +292,7 @@ fn draw_diagram(p: &egui::Painter, rect: Rect, w: &BTreeMap<String, f32>, zoom: 
             Color32::WHITE,
             Stroke::new(1.0, dark),
         ));
-        p.circle_filled(e, s * open.min(0.06), Color32::from_rgb(70, 50, 40));
+        p.circle_filled(e, s * open.min(0.06), theme::SKETCH_EYE);
         let by = e.y - s * (0.17 + 0.08 * brow_up - 0.06 * brow_down);
         let tilt = side * s * 0.04 * (brow_down - brow_up);
         p.line_segment(
@@ -299,7 +300,7 @@ fn draw_diagram(p: &egui::Painter, rect: Rect, w: &BTreeMap<String, f32>, zoom: 
                 pos2(e.x - s * 0.13, by - tilt * side.signum()),
                 pos2(e.x + s * 0.13, by + tilt * side.signum()),
             ],
-            Stroke::new(s * 0.03, Color32::from_rgb(90, 60, 45)),
+            Stroke::new(s * 0.03, theme::SKETCH_BROW),
         );
     }
     // Mouth.
@@ -330,12 +331,12 @@ fn draw_diagram(p: &egui::Painter, rect: Rect, w: &BTreeMap<String, f32>, zoom: 
     }
     p.add(Shape::closed_line(
         pts.clone(),
-        Stroke::new(s * 0.035, Color32::from_rgb(170, 80, 80)),
+        Stroke::new(s * 0.035, theme::SKETCH_LIPS),
     ));
     p.add(Shape::Path(egui::epaint::PathShape {
         points: pts,
         closed: true,
-        fill: Color32::from_rgb(80, 20, 25),
+        fill: theme::SKETCH_MOUTH,
         stroke: egui::epaint::PathStroke::NONE,
     }));
     p.text(
@@ -343,6 +344,6 @@ fn draw_diagram(p: &egui::Painter, rect: Rect, w: &BTreeMap<String, f32>, zoom: 
         Align2::CENTER_BOTTOM,
         "diagram view (no GPU face loaded)",
         FontId::proportional(11.0),
-        Color32::from_gray(140),
+        theme::SKETCH_LABEL,
     );
 }

@@ -42,6 +42,7 @@ pub mod recent;
 pub mod source;
 pub mod spectrogram;
 pub mod take;
+pub mod theme;
 pub mod timeline;
 pub mod transcript_panel;
 pub mod waveform;

@@ -257,10 +257,15 @@ impl ViewerApp {
             .get_or_insert_with(|| kuchipaku_analysis::Track::zeros(take.fps, 0, 0.0));
         take.extend_track(track);
         let d = take.duration();
-        if self.doc.waveform.is_none() || d - r.drawn_s >= WAVEFORM_REFRESH_S {
-            self.doc.waveform = Some(Waveform::new(&take.samples, take.rate));
+        // The drawn part ends on a multiple of the refresh step, not where the latest batch of
+        // blocks happened to end, so the picture depends on how much was heard, not on how
+        // the input thread and the frames interleaved.
+        let upto = (d / WAVEFORM_REFRESH_S).floor() * WAVEFORM_REFRESH_S;
+        if self.doc.waveform.is_none() || upto > r.drawn_s {
+            let n = ((upto * f64::from(take.rate)).round() as usize).min(take.samples.len());
+            self.doc.waveform = Some(Waveform::new(&take.samples[..n], take.rate));
             self.doc.audio_generation += 1;
-            r.drawn_s = d;
+            r.drawn_s = upto;
         }
         if self.playback.is_playing() {
             self.playback.pause();

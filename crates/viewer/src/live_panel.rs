@@ -3,7 +3,8 @@
 
 use crate::live::Level;
 use crate::live_mode::LiveMode;
-use egui::{Color32, RichText, Ui};
+use crate::theme;
+use egui::{RichText, Ui};
 
 /// What the artist asked for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -28,7 +29,7 @@ pub fn toggle(ui: &mut Ui, live: &LiveMode) -> Option<LiveAction> {
         )
     };
     let text = if on {
-        RichText::new("Live").color(Color32::from_rgb(255, 110, 100))
+        RichText::new("Live").color(theme::LIVE)
     } else {
         RichText::new("Live")
     };
@@ -109,23 +110,19 @@ pub fn meter(ui: &mut Ui, level: Level) {
     ui.horizontal(|ui| {
         let (rect, _) = ui.allocate_exact_size(egui::vec2(120.0, 12.0), egui::Sense::hover());
         let painter = ui.painter_at(rect);
-        painter.rect_filled(rect, 2.0, Color32::from_gray(40));
+        painter.rect_filled(rect, 2.0, theme::METER_BACK);
         let colour = if level.peak_db > -1.0 {
-            Color32::from_rgb(235, 80, 70)
+            theme::METER_CLIP
         } else if level.peak_db > -9.0 {
-            Color32::from_rgb(230, 190, 90)
+            theme::METER_LOUD
         } else {
-            Color32::from_rgb(110, 200, 120)
+            theme::METER_OK
         };
         let mut bar = rect;
         bar.set_width(rect.width() * fraction(level.rms_db));
         painter.rect_filled(bar, 2.0, colour);
         let x = rect.left() + rect.width() * fraction(level.peak_db);
-        painter.vline(
-            x,
-            rect.y_range(),
-            egui::Stroke::new(2.0, Color32::from_gray(230)),
-        );
+        painter.vline(x, rect.y_range(), egui::Stroke::new(2.0, theme::METER_PEAK));
         let db = |v: f32| {
             if v <= Level::FLOOR_DB {
                 "-inf".to_string()

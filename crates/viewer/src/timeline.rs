@@ -12,6 +12,7 @@
 use crate::edit::{self, CurveId, KeyRef, Selection};
 use crate::source::Phone;
 use crate::spectrogram::{self, Spectrogram};
+use crate::theme;
 use crate::waveform::Waveform;
 use egui::{Align2, Color32, FontId, Pos2, Rect, Sense, Shape, Stroke, StrokeKind, Ui, Vec2, pos2};
 use kuchipaku_analysis::Track;
@@ -23,14 +24,7 @@ const RULER_H: f32 = 20.0;
 const KEY_R: f32 = 5.0;
 
 /// Colours of the mouth shapes, in track column order (a i u e o m_b_p).
-pub const SHAPE_COLORS: [Color32; 6] = [
-    Color32::from_rgb(230, 90, 80),
-    Color32::from_rgb(90, 170, 240),
-    Color32::from_rgb(120, 200, 120),
-    Color32::from_rgb(230, 190, 70),
-    Color32::from_rgb(190, 120, 230),
-    Color32::from_rgb(160, 160, 160),
-];
+pub const SHAPE_COLORS: [Color32; 6] = theme::SHAPES;
 
 /// What the timeline shows: borrowed from the app each frame.
 pub struct TimelineInput<'a> {
@@ -256,9 +250,9 @@ impl Timeline {
                 header,
                 2.0,
                 if active {
-                    Color32::from_rgb(60, 70, 95)
+                    theme::LANE_HEADER_ACTIVE
                 } else {
-                    Color32::from_gray(40)
+                    theme::LANE_HEADER
                 },
             );
             // No fill of its own: the panel's (gray 27) is indistinguishable from a lane fill,
@@ -274,13 +268,13 @@ impl Timeline {
         if let Some((a, b)) = input.loop_range {
             let lr =
                 Rect::from_x_y_ranges(axis.x(a)..=axis.x(b), full.top()..=full.top() + RULER_H);
-            painter.rect_filled(lr, 0.0, Color32::from_rgba_unmultiplied(90, 160, 255, 70));
+            painter.rect_filled(lr, 0.0, theme::LOOP_RANGE);
         }
         let x = axis.x(input.playhead);
         painter.vline(
             x,
             full.top()..=lanes_bottom,
-            Stroke::new(1.5, Color32::from_rgb(255, 80, 60)),
+            Stroke::new(1.5, theme::PLAYHEAD),
         );
         painter.add(Shape::convex_polygon(
             vec![
@@ -288,7 +282,7 @@ impl Timeline {
                 pos2(x + 6.0, full.top()),
                 pos2(x, full.top() + 9.0),
             ],
-            Color32::from_rgb(255, 80, 60),
+            theme::PLAYHEAD,
             Stroke::NONE,
         ));
         ui.allocate_rect(
@@ -338,7 +332,7 @@ impl Timeline {
         out: &mut TimelineOutput,
     ) {
         let font = FontId::proportional(12.0);
-        let text = Color32::from_gray(220);
+        let text = theme::HEADER_TEXT;
         let hp = header.left_top() + Vec2::new(6.0, 4.0);
         let clip = painter.with_clip_rect(rect);
         match lane {
@@ -350,7 +344,7 @@ impl Timeline {
                         .as_ref()
                         .is_none_or(|(g, _)| *g != generation)
                     {
-                        let img = w.image(128, Color32::from_rgb(110, 190, 150));
+                        let img = w.image(128, theme::WAVEFORM);
                         let img = fit_texture(img, ui.ctx().input(|i| i.max_texture_side));
                         let tex = ui.ctx().load_texture(
                             "kuchipaku-waveform",
@@ -386,7 +380,7 @@ impl Timeline {
                     Align2::LEFT_TOP,
                     "0-5 kHz, F1 F2 F3",
                     FontId::proportional(11.0),
-                    Color32::from_gray(160),
+                    theme::LANE_NOTE,
                 );
                 let Some((spec, generation)) = input.spectrogram else {
                     return;
@@ -419,11 +413,7 @@ impl Timeline {
                         clip.image(tex.id(), r, uv, Color32::WHITE);
                     }
                 }
-                let colors = [
-                    Color32::from_rgb(255, 60, 60),
-                    Color32::from_rgb(255, 170, 40),
-                    Color32::from_rgb(250, 250, 120),
-                ];
+                let colors = theme::FORMANTS;
                 for (t, f) in &spec.formants {
                     let x = axis.x(*t);
                     if x < rect.left() || x > rect.right() {
@@ -529,14 +519,14 @@ impl Timeline {
             Align2::LEFT_TOP,
             id.label(),
             FontId::proportional(12.0),
-            Color32::from_gray(230),
+            theme::LANE_TEXT,
         );
         painter.text(
             hp + Vec2::new(0.0, 16.0),
             Align2::LEFT_TOP,
             format!("{value_now:.2}"),
             FontId::monospace(11.0),
-            Color32::from_gray(170),
+            theme::LANE_VALUE,
         );
         let hr = ui.interact(header, ui.scope_id().with(("hdr", id)), Sense::click());
         if hr.clicked() {
@@ -549,14 +539,21 @@ impl Timeline {
             clip.hline(
                 rect.x_range(),
                 vy(v),
-                Stroke::new(1.0, Color32::from_gray(if v == 1.0 { 55 } else { 45 })),
+                Stroke::new(
+                    1.0,
+                    if v == 1.0 {
+                        theme::GRID_ONE
+                    } else {
+                        theme::GRID
+                    },
+                ),
             );
         }
         let curve = edit::curve(input.scene, id).cloned().unwrap_or_default();
         let color = match id {
-            CurveId::Gamma => Color32::from_rgb(255, 170, 60),
-            CurveId::Emotion(_) => Color32::from_rgb(120, 200, 255),
-            CurveId::Target(_) => Color32::from_rgb(200, 140, 255),
+            CurveId::Gamma => theme::GAMMA,
+            CurveId::Emotion(_) => theme::EMOTION,
+            CurveId::Target(_) => theme::TARGET_TWEAK,
         };
         let mut pts = Vec::with_capacity(rect.width() as usize + 1);
         let mut x = rect.left();
@@ -644,11 +641,11 @@ impl Timeline {
         {
             if let Some(p) = pointer {
                 let r = Rect::from_two_pos(*start, p);
-                clip.rect_filled(r, 0.0, Color32::from_rgba_unmultiplied(120, 160, 255, 40));
+                clip.rect_filled(r, 0.0, theme::BOX_SELECT_FILL);
                 clip.rect_stroke(
                     r,
                     0.0,
-                    Stroke::new(1.0, Color32::from_rgb(120, 160, 255)),
+                    Stroke::new(1.0, theme::BOX_SELECT_STROKE),
                     StrokeKind::Inside,
                 );
                 if resp.drag_stopped() {
@@ -753,11 +750,7 @@ impl Timeline {
                 curve: id.clone(),
                 index: i,
             });
-            let fill = if sel {
-                Color32::from_rgb(255, 220, 60)
-            } else {
-                Color32::from_gray(235)
-            };
+            let fill = if sel { theme::KEY_SELECTED } else { theme::KEY };
             let r = KEY_R;
             let shape = match k.interp {
                 Interp::Step => vec![
@@ -824,15 +817,15 @@ fn phone_color(label: &str) -> Color32 {
         "u" => SHAPE_COLORS[2],
         "e" => SHAPE_COLORS[3],
         "o" => SHAPE_COLORS[4],
-        "m" | "b" | "p" | "my" | "by" | "py" => Color32::from_rgb(200, 200, 200),
-        "sil" | "silb" | "sile" | "sp" | "pau" | "" => Color32::from_gray(60),
-        _ => Color32::from_gray(120),
+        "m" | "b" | "p" | "my" | "by" | "py" => theme::PHONE_CLOSURE,
+        "sil" | "silb" | "sile" | "sp" | "pau" | "" => theme::PHONE_SILENCE,
+        _ => theme::PHONE_OTHER,
     }
 }
 
 fn draw_ruler(ui: &Ui, rect: Rect, axis: Axis, fps: f64) {
     let p = ui.painter_at(rect);
-    p.rect_filled(rect, 0.0, Color32::from_gray(45));
+    p.rect_filled(rect, 0.0, theme::RULER_BACK);
     let span = axis.t1 - axis.t0;
     // A tick step giving labels about 80 px apart.
     let target = span * 80.0 / f64::from(axis.w);
@@ -845,14 +838,14 @@ fn draw_ruler(ui: &Ui, rect: Rect, axis: Axis, fps: f64) {
     let mut t = (axis.t0 / step).floor() * step;
     while t <= axis.t1 {
         let x = axis.x(t);
-        p.vline(x, rect.y_range(), Stroke::new(1.0, Color32::from_gray(90)));
+        p.vline(x, rect.y_range(), Stroke::new(1.0, theme::RULER_TICK));
         if t >= -1e-9 {
             p.text(
                 pos2(x + 3.0, rect.top() + 3.0),
                 Align2::LEFT_TOP,
                 format!("{t:.2}s"),
                 FontId::monospace(10.0),
-                Color32::from_gray(200),
+                theme::RULER_TEXT,
             );
         }
         t += step;
@@ -865,7 +858,7 @@ fn draw_ruler(ui: &Ui, rect: Rect, axis: Axis, fps: f64) {
             p.vline(
                 x,
                 rect.bottom() - 4.0..=rect.bottom(),
-                Stroke::new(1.0, Color32::from_gray(140)),
+                Stroke::new(1.0, theme::RULER_FRAME_TICK),
             );
             f += 1.0;
         }

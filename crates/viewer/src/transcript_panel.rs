@@ -15,8 +15,8 @@ pub const ALIGN: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Ke
 /// At most this many of the aligner's warnings are listed (the rest are counted).
 const SHOWN_WARNINGS: usize = 6;
 
-pub const ERROR_COLOR: Color32 = Color32::from_rgb(255, 130, 110);
-pub const WARNING_COLOR: Color32 = Color32::from_rgb(230, 190, 90);
+pub const ERROR_COLOR: Color32 = crate::theme::ERROR;
+pub const WARNING_COLOR: Color32 = crate::theme::WARNING;
 
 /// What the artist did in the panel this frame.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,6 +1,7 @@
 //! The menu bar, the transport row and the status bar.
 
 use super::*;
+use crate::theme;
 
 impl ViewerApp {
     pub(super) fn menu_bar(&mut self, ui: &mut Ui) {
@@ -245,7 +246,7 @@ impl ViewerApp {
         ui.horizontal(|ui| {
             let (msg, err) = &self.status;
             let color = if *err {
-                Color32::from_rgb(255, 130, 110)
+                theme::ERROR
             } else {
                 ui.visuals().text_color()
             };
@@ -254,7 +255,7 @@ impl ViewerApp {
                 ui.label(format!("{:.0} fps", self.fps.2));
                 if let Some(note) = self.playback.output_note() {
                     ui.separator();
-                    ui.label(RichText::new("silent clock").color(Color32::from_rgb(230, 190, 90)))
+                    ui.label(RichText::new("silent clock").color(theme::WARNING))
                         .on_hover_text(note.to_string());
                 }
                 if let Some(o) = self.doc.track_origin {
@@ -268,7 +269,7 @@ impl ViewerApp {
                 }
                 ui.separator();
                 if self.doc.is_dirty() {
-                    ui.label(RichText::new("* unsaved").color(Color32::from_rgb(255, 200, 80)))
+                    ui.label(RichText::new("* unsaved").color(theme::UNSAVED))
                         .on_hover_text("Unsaved changes (autosaved to the recovery file)");
                 } else {
                     ui.label("saved");

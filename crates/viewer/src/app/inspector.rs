@@ -2,6 +2,7 @@
 //! and the key editor.
 
 use super::*;
+use crate::theme;
 
 impl ViewerApp {
     pub(super) fn inspector(&mut self, ui: &mut Ui) {
@@ -44,8 +45,7 @@ impl ViewerApp {
                         match &problem {
                             Some(m) => ui
                                 .label(
-                                    RichText::new(format!("missing: {name}"))
-                                        .color(Color32::from_rgb(255, 130, 110)),
+                                    RichText::new(format!("missing: {name}")).color(theme::ERROR),
                                 )
                                 .on_hover_text(m.clone()),
                             None => ui.label(name),
