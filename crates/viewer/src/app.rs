@@ -289,14 +289,13 @@ impl ViewerApp {
             let t = self.playback.position();
             self.weights = self.doc.weights_at(t);
             let frame = self.doc.track.as_ref().map_or(0, |tr| tr.frame_at(t));
+            self.ensure_control_rig();
+            let control = self.control.frame(&self.doc.project.scene, t);
             let face = self
                 .doc
                 .face
                 .as_ref()
                 .map(|f| (f, self.doc.face_generation));
-            self.control
-                .ensure(face, self.doc.mapping.as_ref(), &self.doc.project.scene);
-            let control = self.control.frame(&self.doc.project.scene, t);
             let drag = self.face_view.show(
                 ui,
                 FaceInput {

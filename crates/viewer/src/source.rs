@@ -316,19 +316,7 @@ pub fn analyze(audio: &AudioData, phones: Option<&[Phone]>, fps: f64) -> (Track,
     let frames = (duration * fps).ceil().max(1.0) as usize;
     let loudness = loudness_db(audio, fps, frames);
     if let Some(phones) = phones.filter(|p| !p.is_empty()) {
-        let al = Alignment {
-            segments: phones
-                .iter()
-                .map(|p| Segment {
-                    start: p.start,
-                    end: p.end,
-                    phone: p.label.clone(),
-                    line: 0,
-                })
-                .collect(),
-            format: Format::Lab,
-            warnings: Vec::new(),
-        };
+        let al = alignment_of(phones);
         let opts = TimingOptions {
             fps,
             ..TimingOptions::default()
@@ -350,6 +338,23 @@ pub fn analyze(audio: &AudioData, phones: Option<&[Phone]>, fps: f64) -> (Track,
         row[a] = ((db + 45.0) / 30.0).clamp(0.0, 1.0);
     }
     (track, TrackOrigin::Loudness)
+}
+
+/// The phone lane as the analysis crate's alignment (no file, so no line numbers).
+fn alignment_of(phones: &[Phone]) -> Alignment {
+    Alignment {
+        segments: phones
+            .iter()
+            .map(|p| Segment {
+                start: p.start,
+                end: p.end,
+                phone: p.label.clone(),
+                line: 0,
+            })
+            .collect(),
+        format: Format::Lab,
+        warnings: Vec::new(),
+    }
 }
 
 fn loudness_db(audio: &AudioData, fps: f64, frames: usize) -> Vec<f32> {
@@ -597,19 +602,7 @@ mod tests {
         assert!(closed(74) > 0.5, "b closes: {}", closed(74));
         assert!(open(5) < 0.25 && closed(5) < 0.5, "silence is neither");
         // Same as the pipeline's timing model on the same phones: one model, not two.
-        let al = kuchipaku_analysis::align::Alignment {
-            segments: phones
-                .iter()
-                .map(|p| kuchipaku_analysis::align::Segment {
-                    start: p.start,
-                    end: p.end,
-                    phone: p.label.clone(),
-                    line: 0,
-                })
-                .collect(),
-            format: kuchipaku_analysis::align::Format::Lab,
-            warnings: Vec::new(),
-        };
+        let al = alignment_of(&phones);
         let opts = TimingOptions {
             fps: 100.0,
             ..TimingOptions::default()

@@ -87,13 +87,7 @@ impl ViewerApp {
                 });
                 if let Some(p) = go {
                     keep = false;
-                    let face = self
-                        .doc
-                        .face
-                        .as_ref()
-                        .map(|f| (f, self.doc.face_generation));
-                    self.control
-                        .ensure(face, self.doc.mapping.as_ref(), &self.doc.project.scene);
+                    self.ensure_control_rig();
                     match export::run(
                         kind,
                         &self.doc,

@@ -165,17 +165,22 @@ impl ViewerApp {
         self.commit(format!("Add {}", id.label()), before);
     }
 
+    /// Builds (or keeps) the control-point rig for the current face, mapping and scene.
+    pub(super) fn ensure_control_rig(&mut self) {
+        let face = self
+            .doc
+            .face
+            .as_ref()
+            .map(|f| (f, self.doc.face_generation));
+        self.control
+            .ensure(face, self.doc.mapping.as_ref(), &self.doc.project.scene);
+    }
+
     /// Turns control-point mode on or off.
     pub fn set_control_mode(&mut self, on: bool) {
         self.control.enabled = on;
         if on {
-            let face = self
-                .doc
-                .face
-                .as_ref()
-                .map(|f| (f, self.doc.face_generation));
-            self.control
-                .ensure(face, self.doc.mapping.as_ref(), &self.doc.project.scene);
+            self.ensure_control_rig();
             match &self.control.error {
                 Some(e) => self.status = (e.clone(), true),
                 None => self.info("Control points: drag one to key its offset at the playhead"),
