@@ -4,10 +4,11 @@
 //!
 //! MODE: `loop` (audio only, the phone loop, no calibration), `acoustic` (audio only, the
 //! spectral path; with `--calib DIR` each speaker `spkN` calibrated from `DIR/spkN_vowel_V.wav`),
-//! `text` (the `.txt` beside each wav, aligned by the built-in model).
+//! `text` (the `.txt` beside each wav, aligned by the built-in model). Beside each `X.csv`, the
+//! phones the track was timed from go to `X.phones.lab` (`start end phone`, seconds).
 
 use kuchipaku_analysis::calibration::Calibration;
-use kuchipaku_analysis::pipeline::{AnalyzeOptions, TranscriptText, analyze};
+use kuchipaku_analysis::pipeline::{AnalyzeOptions, TranscriptText, analyze_detailed};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -83,10 +84,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
             m => return Err(format!("unknown mode {m}").into()),
         }
-        match analyze(&src, &o) {
-            Ok(track) => {
+        match analyze_detailed(&src, &o) {
+            Ok(an) => {
                 let mut f = std::fs::File::create(out.join(format!("{stem}.csv")))?;
-                track.write_csv(&mut f)?;
+                an.track.write_csv(&mut f)?;
+                if let Some(al) = &an.phones {
+                    let lab: String = al
+                        .segments
+                        .iter()
+                        .map(|s| format!("{:.4} {:.4} {}\n", s.start, s.end, s.phone))
+                        .collect();
+                    std::fs::write(out.join(format!("{stem}.phones.lab")), lab)?;
+                }
             }
             Err(e) => eprintln!("{stem}: {e}"),
         }
