@@ -173,8 +173,7 @@ impl Character {
 
 /// Parses a character from a JSON value (used by tests and tools that embed a mapping).
 pub fn from_json(value: &Value) -> Result<Character> {
-    let file: MappingFile = serde_json::from_value(value.clone())
-        .map_err(|e| Error::Mapping(format!("mapping JSON: {e}")))?;
+    let file: MappingFile = serde_json::from_value(value.clone()).map_err(Error::MappingJson)?;
     Ok(Character {
         mouth_shapes: file.visemes_ja,
         emotions: file.emotions,

@@ -69,10 +69,7 @@ impl ControlRig {
         let base = face.base_positions();
         let mut moved: Vec<u32> = Vec::new();
         for &k in targets {
-            let t = face
-                .targets
-                .get(k)
-                .ok_or_else(|| Error::Input(format!("no target {k}")))?;
+            let t = face.targets.get(k).ok_or(Error::NoTarget { index: k })?;
             let thresh = t.max_abs_position * REGION_FRACTION;
             moved.extend(
                 t.deltas
@@ -86,7 +83,7 @@ impl ControlRig {
         moved.sort_unstable();
         moved.dedup();
         if moved.is_empty() || count == 0 {
-            return Err(Error::Input("the region holds no moving vertices".into()));
+            return Err(Error::NoMovingVertices);
         }
         // Farthest-point sampling, starting from the vertex nearest the region's centre.
         let dist2 = |a: [f32; 3], b: [f32; 3]| (0..3).map(|c| (a[c] - b[c]).powi(2)).sum::<f32>();
@@ -189,9 +186,7 @@ impl ControlRig {
             .filter_map(|n| face.target_index(n))
             .collect();
         if targets.is_empty() {
-            return Err(Error::Input(
-                "the mapping names no mouth targets of this face".into(),
-            ));
+            return Err(Error::NoMouthTargets);
         }
         let targets = lip_targets(face, targets);
         lip_rig(face, &targets)
@@ -246,14 +241,17 @@ impl ControlRig {
 
     fn check(&self, offsets: &[[f32; 3]]) -> Result<()> {
         if offsets.len() != self.points.len() {
-            return Err(Error::Input(format!(
-                "{} control offsets for {} control points",
-                offsets.len(),
-                self.points.len()
-            )));
+            return Err(Error::CountMismatch {
+                what: "control offsets",
+                got: offsets.len(),
+                per: "control points",
+                expected: self.points.len(),
+            });
         }
         if offsets.iter().flatten().any(|c| !c.is_finite()) {
-            return Err(Error::Input("non-finite control offset".into()));
+            return Err(Error::NonFinite {
+                what: "control offset",
+            });
         }
         Ok(())
     }
@@ -262,9 +260,9 @@ impl ControlRig {
     pub fn apply(&self, mesh: &mut BlendedMesh, offsets: &[[f32; 3]]) -> Result<()> {
         self.check(offsets)?;
         if mesh.positions.len() != self.n_vertices {
-            return Err(Error::Input(
-                "mesh does not belong to this rig's face".into(),
-            ));
+            return Err(Error::OtherFace {
+                what: "the mesh and the control rig",
+            });
         }
         for (i, &v) in self.vertex_ids.iter().enumerate() {
             let mut d = [0.0f32; 3];
@@ -333,7 +331,7 @@ fn lip_rig(face: &Face, targets: &[usize]) -> Result<ControlRig> {
         .copied()
         .min_by(|&a, &b| pos(a).distance(centre).total_cmp(&pos(b).distance(centre)))
     else {
-        return Err(Error::Input("the mouth targets move no vertices".into()));
+        return Err(Error::NoMovingVertices);
     };
     let mut chosen = vec![first];
     let mut nearest: Vec<f32> = moved.iter().map(|&v| pos(v).distance(pos(first))).collect();
@@ -415,9 +413,9 @@ impl GpuControl {
         blender: &GpuBlender,
     ) -> Result<Self> {
         if blender.face().vertex_count() != rig.n_vertices {
-            return Err(Error::Input(
-                "rig and blender are for different faces".into(),
-            ));
+            return Err(Error::OtherFace {
+                what: "the control rig and the blender",
+            });
         }
         let storage = |label, contents: &[u8]| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {

@@ -59,9 +59,11 @@ impl DenseGpuBlender {
             .min(limits.max_buffer_size);
         let per_chunk = (max_binding / per_target) as usize;
         if per_chunk == 0 {
-            return Err(Error::Gpu(format!(
-                "{nv} vertices × 32 B exceed one storage binding"
-            )));
+            return Err(Error::BindingTooLarge {
+                what: format!("{nv} vertices of one target"),
+                need: per_target,
+                max: max_binding,
+            });
         }
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("kuchipaku dense.wgsl"),

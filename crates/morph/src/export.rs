@@ -96,10 +96,10 @@ pub fn write_animated_gltf_controlled(
         )
     })?;
     if !(fps.is_finite() && fps > 0.0) {
-        return Err(Error::Input(format!("fps {fps} must be positive")));
+        return Err(Error::BadFps { fps });
     }
     if frame_weights.is_empty() {
-        return Err(Error::Input("no frames to export".into()));
+        return Err(Error::NoFrames);
     }
     for w in frame_weights {
         face.check_weights(w)?;
@@ -107,20 +107,21 @@ pub fn write_animated_gltf_controlled(
     let extra = match control {
         Some(c) => {
             if c.offsets.len() != frame_weights.len() {
-                return Err(Error::Input(format!(
-                    "{} frames of control offsets for {} frames",
-                    c.offsets.len(),
-                    frame_weights.len()
-                )));
+                return Err(Error::CountMismatch {
+                    what: "frames of control offsets",
+                    got: c.offsets.len(),
+                    per: "frames of weights",
+                    expected: frame_weights.len(),
+                });
             }
             if c.rig
                 .points
                 .first()
                 .is_some_and(|p| p.vertex as usize >= face.vertex_count())
             {
-                return Err(Error::Input(
-                    "the control rig belongs to another face".into(),
-                ));
+                return Err(Error::OtherFace {
+                    what: "the control rig and the face",
+                });
             }
             control_targets(c.rig, c.offsets)
         }
@@ -132,13 +133,13 @@ pub fn write_animated_gltf_controlled(
             k.sort_unstable();
             k.dedup();
             if k.is_empty() {
-                return Err(Error::Input("key frame list is empty".into()));
+                return Err(Error::NoKeys);
             }
             if let Some(&bad) = k.iter().find(|&&f| f as usize >= frame_weights.len()) {
-                return Err(Error::Input(format!(
-                    "key frame {bad} is past the last frame ({})",
-                    frame_weights.len() - 1
-                )));
+                return Err(Error::KeyPastEnd {
+                    key: bad,
+                    last: frame_weights.len() - 1,
+                });
             }
             k
         }
@@ -148,10 +149,9 @@ pub fn write_animated_gltf_controlled(
         Some(e) if e.eq_ignore_ascii_case("glb") => true,
         Some(e) if e.eq_ignore_ascii_case("gltf") => false,
         _ => {
-            return Err(Error::Input(format!(
-                "{}: output must end in .glb or .gltf",
-                out.display()
-            )));
+            return Err(Error::OutputExtension {
+                path: out.to_path_buf(),
+            });
         }
     };
 
@@ -274,7 +274,7 @@ pub fn write_animated_gltf_controlled(
     }
     json["buffers"] = json!([buffer]);
 
-    let text = serde_json::to_vec(&json).map_err(|e| Error::Input(format!("JSON: {e}")))?;
+    let text = serde_json::to_vec(&json).map_err(Error::ExportJson)?;
     let bytes = if glb { glb_bytes(text, bin) } else { text };
     // An export is made again by exporting again: atomic, not forced to disk.
     kuchipaku_atomic::write_bytes(out, &bytes, kuchipaku_atomic::Durability::Renamed)

@@ -79,7 +79,7 @@ pub(crate) fn wait(device: &wgpu::Device) -> Result<()> {
     device
         .poll(wgpu::PollType::wait_indefinitely())
         .map(|_| ())
-        .map_err(|e| Error::Gpu(format!("poll: {e}")))
+        .map_err(Error::from)
 }
 
 /// Reads `n_vertices` blended vertices back from a GPU vertex buffer (tests and tools).
@@ -92,7 +92,10 @@ pub(crate) fn read_vertices(
     let size = u64::from(n_vertices) * std::mem::size_of::<GpuVertex>() as u64;
     let bytes = read_buffer(device, queue, src, size)?;
     let verts: &[GpuVertex] =
-        bytemuck::try_cast_slice(&bytes).map_err(|e| Error::Gpu(format!("readback: {e}")))?;
+        bytemuck::try_cast_slice(&bytes).map_err(|_| Error::ReadbackSize {
+            what: "vertices",
+            bytes: bytes.len(),
+        })?;
     Ok(BlendedMesh::from_gpu_vertices(verts))
 }
 
@@ -118,13 +121,8 @@ pub(crate) fn read_buffer(
         let _ = tx.send(r);
     });
     wait(device)?;
-    rx.recv()
-        .map_err(|_| Error::Gpu("readback callback never ran".into()))?
-        .map_err(|e| Error::Gpu(format!("map: {e}")))?;
-    let data = slice
-        .get_mapped_range()
-        .map_err(|e| Error::Gpu(format!("map: {e:?}")))?
-        .to_vec();
+    rx.recv().map_err(|_| Error::ReadbackLost)??;
+    let data = slice.get_mapped_range()?.to_vec();
     staging.unmap();
     Ok(data)
 }
@@ -263,10 +261,11 @@ impl GpuBlender {
             ("vertices", out_bytes),
         ] {
             if b > max_binding {
-                return Err(Error::Gpu(format!(
-                    "{}: {what} need {b} bytes, the device binds at most {max_binding}",
-                    face.path.display()
-                )));
+                return Err(Error::BindingTooLarge {
+                    what: format!("{}: {what}", face.path.display()),
+                    need: b,
+                    max: max_binding,
+                });
             }
         }
         let base: Vec<GpuVertex> = face
@@ -290,11 +289,11 @@ impl GpuBlender {
             Some(b) => {
                 let need = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
                 if !b.usage().contains(need) || b.size() < out_bytes {
-                    return Err(Error::Input(format!(
-                        "output buffer must have STORAGE | COPY_DST usage and {out_bytes} bytes (has {:?}, {} bytes)",
-                        b.usage(),
-                        b.size()
-                    )));
+                    return Err(Error::OutputBuffer {
+                        need: out_bytes,
+                        have: b.size(),
+                        usage: format!("{:?}", b.usage()),
+                    });
                 }
                 queue.write_buffer(&b, 0, bytemuck::cast_slice(&base));
                 b

@@ -135,11 +135,12 @@ impl MeshBuffers {
         let v = mesh.to_gpu_vertices();
         let stride = std::mem::size_of::<GpuVertex>();
         if (v.len() * stride) as u64 != self.vertices.size() {
-            return Err(Error::Input(format!(
-                "blended mesh has {} vertices, the buffers were made for {}",
-                v.len(),
-                self.vertices.size() / stride as u64
-            )));
+            return Err(Error::CountMismatch {
+                what: "blended vertices",
+                got: v.len(),
+                per: "vertices the buffers were made for",
+                expected: (self.vertices.size() / stride as u64) as usize,
+            });
         }
         queue.write_buffer(&self.vertices, 0, bytemuck::cast_slice(&v));
         Ok(())
@@ -335,14 +336,16 @@ impl Renderer {
                 .usage()
                 .contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
         {
-            return Err(Error::Input(format!(
-                "render target is {:?} ×{} {:?} {:?}; the renderer draws single-sample 2D {:?} render attachments",
-                target.format(),
-                target.sample_count(),
-                target.dimension(),
-                target.usage(),
-                self.format
-            )));
+            return Err(Error::RenderTarget {
+                found: format!(
+                    "{:?} ×{} {:?} {:?}",
+                    target.format(),
+                    target.sample_count(),
+                    target.dimension(),
+                    target.usage()
+                ),
+                want: format!("{:?}", self.format),
+            });
         }
         let size = [target.width(), target.height()];
         let view = target.create_view(&wgpu::TextureViewDescriptor {

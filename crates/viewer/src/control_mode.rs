@@ -85,7 +85,8 @@ impl ControlMode {
             Err(e) => {
                 self.rig = None;
                 self.error = Some(match e {
-                    kuchipaku_morph::Error::Input(m) => m,
+                    kuchipaku_morph::Error::NoMouthTargets
+                    | kuchipaku_morph::Error::NoMovingVertices => e.to_string(),
                     e => format!("control points: {e}"),
                 });
             }

@@ -18,12 +18,25 @@ pub enum ViewerError {
     /// The project file: unreadable, not a project, from a newer kuchipaku, or read-only.
     #[error(transparent)]
     Project(#[from] kuchipaku_runtime::Error),
-    /// Audio could not be read or decoded.
-    #[error("{path}: cannot use audio: {message}")]
-    Audio { path: PathBuf, message: String },
-    /// A mapping, face, alignment or other input file is unusable.
-    #[error("{path}: {message}")]
-    Input { path: PathBuf, message: String },
+    /// Audio could not be read, decoded or analysed (the message names the file).
+    #[error("cannot use audio: {0}")]
+    Audio(#[source] kuchipaku_analysis::Error),
+    /// An alignment or calibration file is unusable (the message names the file).
+    #[error(transparent)]
+    Analysis(kuchipaku_analysis::Error),
+    /// A calibration folder's five vowels could not be made into a calibration.
+    #[error("{dir}: calibrating from the vowels: {source}")]
+    Calibration {
+        dir: PathBuf,
+        #[source]
+        source: kuchipaku_analysis::Error,
+    },
+    /// A character mapping is unusable (the message names the file).
+    #[error(transparent)]
+    Mapping(kuchipaku_morph::Error),
+    /// A calibration folder without exactly one recording of each vowel.
+    #[error("{dir}: {problem}")]
+    Vowels { dir: PathBuf, problem: String },
     /// The transcript cannot be aligned: a character that is not kana or romaji (named, with
     /// its position), an empty text, or a text the audio cannot hold.
     #[error("{}", transcript_message(.0))]
@@ -35,8 +48,12 @@ pub enum ViewerError {
     #[error("live take: {0}")]
     Live(String),
     /// Export failed.
-    #[error("export to {path}: {message}")]
-    Export { path: PathBuf, message: String },
+    #[error("export to {path}: {source}")]
+    Export {
+        path: PathBuf,
+        #[source]
+        source: crate::export::ExportError,
+    },
 }
 
 impl ViewerError {

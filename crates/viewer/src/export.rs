@@ -59,10 +59,17 @@ impl ExportKind {
     }
 }
 
+/// Why an export cannot run here.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum Unavailable {
+    #[error("needs the GPU face renderer (wgpu)")]
+    NeedsGpu,
+}
+
 /// Whether an export can run here, or why not.
-pub fn available(kind: ExportKind, gpu: bool) -> std::result::Result<(), String> {
+pub fn available(kind: ExportKind, gpu: bool) -> std::result::Result<(), Unavailable> {
     match kind {
-        ExportKind::PngFrames if !gpu => Err("needs the GPU face renderer (wgpu)".into()),
+        ExportKind::PngFrames if !gpu => Err(Unavailable::NeedsGpu),
         _ => Ok(()),
     }
 }
@@ -85,10 +92,29 @@ pub fn default_path(kind: ExportKind, project: &Path) -> PathBuf {
     project.with_file_name(file)
 }
 
-fn err(path: &Path, message: impl Into<String>) -> ViewerError {
+/// Why an export failed (inside [`ViewerError::Export`], which names the output).
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    #[error("the project moves control points, but no rig could be built: {0}")]
+    NoRig(String),
+    #[error("no track (the audio did not load)")]
+    NoTrack,
+    #[error("no face loaded")]
+    NoFace,
+    #[error("no GPU")]
+    NoGpu,
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+    #[error(transparent)]
+    Morph(#[from] kuchipaku_morph::Error),
+    #[error(transparent)]
+    Image(#[from] image::ImageError),
+}
+
+fn err(path: &Path, source: impl Into<ExportError>) -> ViewerError {
     ViewerError::Export {
         path: path.to_path_buf(),
-        message: message.into(),
+        source: source.into(),
     }
 }
 
@@ -110,25 +136,25 @@ pub fn run(
     {
         return Err(err(
             path,
-            format!(
-                "the project moves control points, but no rig could be built: {}",
-                control.error.as_deref().unwrap_or("no face is loaded")
+            ExportError::NoRig(
+                control
+                    .error
+                    .clone()
+                    .unwrap_or_else(|| "no face is loaded".into()),
             ),
         ));
     }
     let track = doc
         .track
         .as_ref()
-        .ok_or_else(|| err(path, "no track (the audio did not load)"))?;
+        .ok_or_else(|| err(path, ExportError::NoTrack))?;
     match kind {
         ExportKind::TrackJson => {
             crate::project::write_atomic(path, track.to_json().as_bytes())?;
         }
         ExportKind::TrackCsv => {
             let mut out = Vec::new();
-            track
-                .write_csv(&mut out)
-                .map_err(|e| err(path, e.to_string()))?;
+            track.write_csv(&mut out).map_err(|e| err(path, e))?;
             crate::project::write_atomic(path, &out)?;
         }
         ExportKind::WeightsCsv => {
@@ -143,7 +169,7 @@ pub fn run(
                 }
             };
             let mut out = Vec::new();
-            let io = |e: std::io::Error| err(path, e.to_string());
+            let io = |e: std::io::Error| err(path, e);
             write!(out, "frame,time").map_err(io)?;
             for n in &names {
                 write!(out, ",{n}").map_err(io)?;
@@ -161,7 +187,7 @@ pub fn run(
             crate::project::write_atomic(path, &out)?;
         }
         ExportKind::PngFrames => {
-            let rs = render_state.ok_or_else(|| err(path, "no GPU"))?;
+            let rs = render_state.ok_or_else(|| err(path, ExportError::NoGpu))?;
             let n = png_frames(&rs.device, &rs.queue, doc, path, camera, control)?;
             return Ok(format!("Exported {n} frames to {}", path.display()));
         }
@@ -169,7 +195,7 @@ pub fn run(
             let face = doc
                 .face
                 .as_ref()
-                .ok_or_else(|| err(path, "no face loaded"))?;
+                .ok_or_else(|| err(path, ExportError::NoFace))?;
             let names = face.target_names().to_vec();
             let frames: Vec<Vec<f32>> = (0..track.len())
                 .map(|f| {
@@ -194,7 +220,7 @@ pub fn run(
             kuchipaku_morph::write_animated_gltf_controlled(
                 &face.path, path, track.fps, &frames, None, control,
             )
-            .map_err(|e| err(path, e.to_string()))?;
+            .map_err(|e| err(path, e))?;
         }
     }
     Ok(format!("Exported {}", path.display()))
@@ -217,11 +243,11 @@ pub fn png_frames(
     let track = doc
         .track
         .as_ref()
-        .ok_or_else(|| err(dir, "no track (the audio did not load)"))?;
+        .ok_or_else(|| err(dir, ExportError::NoTrack))?;
     let face = doc
         .face
         .as_ref()
-        .ok_or_else(|| err(dir, "no face loaded"))?;
+        .ok_or_else(|| err(dir, ExportError::NoFace))?;
     let scene = &doc.project.scene;
     let opts = kuchipaku_morph::RenderOptions {
         width: PNG_SIZE[0],
@@ -231,7 +257,7 @@ pub fn png_frames(
     };
     let rig = control.rig().map(|r| &**r);
     let mut renderer = kuchipaku_morph::FrameRenderer::new(device, queue, face, rig, &opts)
-        .map_err(|e| err(dir, e.to_string()))?;
+        .map_err(|e| err(dir, e))?;
     std::fs::create_dir_all(dir).map_err(|e| ViewerError::io(dir, e))?;
     let names = face.target_names();
     for f in 0..track.len() {
@@ -247,11 +273,11 @@ pub fn png_frames(
             .unwrap_or_default();
         let img = renderer
             .render(&weights, &offsets)
-            .map_err(|e| err(dir, e.to_string()))?;
+            .map_err(|e| err(dir, e))?;
         let file = dir.join(format!("frame_{f:05}.png"));
         let mut png = std::io::Cursor::new(Vec::new());
         img.write_to(&mut png, image::ImageFormat::Png)
-            .map_err(|e| err(&file, e.to_string()))?;
+            .map_err(|e| err(&file, e))?;
         crate::project::write_atomic(&file, png.get_ref())?;
     }
     Ok(track.len())

@@ -95,29 +95,37 @@ impl FaceCallback {
         queue: &wgpu::Queue,
         gpu: &mut FaceGpu,
         encoder: &mut wgpu::CommandEncoder,
-    ) -> Result<(), String> {
+    ) -> Result<(), DrawError> {
         let rig = self.control.as_ref().map(|c| (c.generation, &*c.rig));
         let rig_generation = rig.map(|(g, _)| g);
         let pose = match gpu.pose.take() {
             Some((g, r, mut pose)) if g == self.generation => {
                 if r != rig_generation {
-                    pose.set_rig(rig.map(|(_, r)| r))
-                        .map_err(|e| e.to_string())?;
+                    pose.set_rig(rig.map(|(_, r)| r))?;
                 }
                 pose
             }
-            _ => GpuPose::new(device, queue, &self.face, rig.map(|(_, r)| r))
-                .map_err(|e| e.to_string())?,
+            _ => GpuPose::new(device, queue, &self.face, rig.map(|(_, r)| r))?,
         };
         let (_, _, pose) = gpu.pose.insert((self.generation, rig_generation, pose));
         let offsets = self.control.as_ref().map_or(&[][..], |c| &c.offsets[..]);
-        pose.encode(encoder, &self.weights, offsets)
-            .map_err(|e| e.to_string())?;
-        let (texture, _) = gpu.texture.as_ref().ok_or("no face texture")?;
+        pose.encode(encoder, &self.weights, offsets)?;
+        let (texture, _) = gpu.texture.as_ref().ok_or(DrawError::NoTexture)?;
         gpu.renderer
-            .encode(encoder, texture, pose.geometry(), &self.camera)
-            .map_err(|e| e.to_string())
+            .encode(encoder, texture, pose.geometry(), &self.camera)?;
+        Ok(())
     }
+}
+
+/// Why a frame of the face could not be drawn (shown in the face panel).
+#[derive(Debug, thiserror::Error)]
+enum DrawError {
+    #[error(transparent)]
+    Morph(#[from] kuchipaku_morph::Error),
+    #[error("no face texture")]
+    NoTexture,
+    #[error("the face renderer is not installed")]
+    NotInstalled,
 }
 
 impl egui_wgpu::CallbackTrait for FaceCallback {
@@ -131,7 +139,7 @@ impl egui_wgpu::CallbackTrait for FaceCallback {
     ) -> Vec<wgpu::CommandBuffer> {
         let result = match resources.get_mut::<FaceGpu>() {
             Some(gpu) => self.draw(device, queue, gpu, encoder),
-            None => Err("the face renderer is not installed".into()),
+            None => Err(DrawError::NotInstalled),
         };
         if let Ok(mut s) = self.status.lock() {
             match result {
@@ -139,7 +147,7 @@ impl egui_wgpu::CallbackTrait for FaceCallback {
                     s.error = None;
                     s.frames += 1;
                 }
-                Err(e) => s.error = Some(e),
+                Err(e) => s.error = Some(e.to_string()),
             }
         }
         Vec::new()

@@ -26,10 +26,7 @@ impl AudioData {
 
 /// Reads audio through the analysis crate's decoder (WAV, FLAC, MP3, Ogg…).
 pub fn load_audio(path: &Path) -> Result<AudioData> {
-    let a = kuchipaku_analysis::audio::read_audio(path).map_err(|e| ViewerError::Audio {
-        path: path.to_path_buf(),
-        message: strip_path(&e.to_string(), path),
-    })?;
+    let a = kuchipaku_analysis::audio::read_audio(path).map_err(ViewerError::Audio)?;
     Ok(AudioData {
         samples: Arc::new(a.samples),
         rate: a.sample_rate,
@@ -48,10 +45,7 @@ pub struct Phone {
 /// Rhubarb…, chosen by content).
 pub fn load_alignment(path: &Path) -> Result<Vec<Phone>> {
     let al =
-        kuchipaku_analysis::align::read_alignment(path, None).map_err(|e| ViewerError::Input {
-            path: path.to_path_buf(),
-            message: strip_path(&e.to_string(), path),
-        })?;
+        kuchipaku_analysis::align::read_alignment(path, None).map_err(ViewerError::Analysis)?;
     Ok(al
         .segments
         .into_iter()
@@ -118,11 +112,11 @@ impl CalibrationOrigin {
 /// file whose name (without extension) is the vowel or ends in `_<vowel>` or `-<vowel>`
 /// (`spk1_vowel_a.wav`, `a.flac`). Errors name the vowels missing or found twice.
 pub fn vowel_files(dir: &Path) -> Result<Vec<std::path::PathBuf>> {
-    let bad = |message: String| ViewerError::Input {
-        path: dir.to_path_buf(),
-        message,
+    let bad = |problem: String| ViewerError::Vowels {
+        dir: dir.to_path_buf(),
+        problem,
     };
-    let entries = std::fs::read_dir(dir).map_err(|e| bad(e.to_string()))?;
+    let entries = std::fs::read_dir(dir).map_err(|e| ViewerError::io(dir, e))?;
     let mut files: Vec<std::path::PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| {
@@ -182,19 +176,17 @@ pub fn load_calibration(path: &Path) -> Result<CalibrationInUse> {
     if path.is_dir() {
         let files = vowel_files(path)?;
         let paths: [&Path; 5] = std::array::from_fn(|i| files[i].as_path());
-        let cal = Calibration::from_recordings(paths).map_err(|e| ViewerError::Input {
-            path: path.to_path_buf(),
-            message: format!("calibrating from the vowels: {e}"),
-        })?;
+        let cal =
+            Calibration::from_recordings(paths).map_err(|source| ViewerError::Calibration {
+                dir: path.to_path_buf(),
+                source,
+            })?;
         return Ok(CalibrationInUse {
             calibration: Some(cal),
             origin: CalibrationOrigin::Vowels(path.to_path_buf(), files),
         });
     }
-    let cal = Calibration::load(path).map_err(|e| ViewerError::Input {
-        path: path.to_path_buf(),
-        message: strip_path(&e.to_string(), path),
-    })?;
+    let cal = Calibration::load(path).map_err(ViewerError::Analysis)?;
     Ok(CalibrationInUse {
         calibration: Some(cal),
         origin: CalibrationOrigin::File(path.to_path_buf()),
@@ -269,10 +261,7 @@ pub fn analyze_pipeline(req: &AnalysisRequest) -> Result<Analysis> {
         kuchipaku_analysis::Error::Mismatch { .. } if transcript_given(&req.phones) => {
             ViewerError::Transcript(e)
         }
-        e => ViewerError::Audio {
-            path: audio.to_path_buf(),
-            message: strip_path(&e.to_string(), audio),
-        },
+        e => ViewerError::Audio(e),
     })?;
     let phones = a
         .phones
@@ -291,7 +280,7 @@ pub fn analyze_pipeline(req: &AnalysisRequest) -> Result<Analysis> {
         track: a.track,
         phones,
         source: req.phones.clone(),
-        warnings: a.warnings.iter().map(|w| strip_path(w, audio)).collect(),
+        warnings: a.warnings.iter().map(|w| without_path(w, audio)).collect(),
     })
 }
 
@@ -379,10 +368,7 @@ pub type Mapping = kuchipaku_morph::Character;
 
 /// Reads a character mapping (`assets/face/*.mapping.json`).
 pub fn load_mapping(path: &Path) -> Result<Mapping> {
-    kuchipaku_morph::Character::load(path).map_err(|e| ViewerError::Input {
-        path: path.to_path_buf(),
-        message: strip_path(&e.to_string(), path),
-    })
+    kuchipaku_morph::Character::load(path).map_err(ViewerError::Mapping)
 }
 
 /// Target weights at picture time `t`, by the morph crate's composition (the same as `export`):
@@ -433,8 +419,9 @@ pub fn compose(
     names.iter().cloned().zip(w).collect()
 }
 
-/// Error messages from the other crates already start with the path; the viewer adds it itself.
-fn strip_path(message: &str, path: &Path) -> String {
+/// The analysis's warnings start with the audio's path; the inspector lists them under the
+/// line they belong to, so the path is left off there.
+fn without_path(message: &str, path: &Path) -> String {
     let p = path.display().to_string();
     message
         .strip_prefix(&p)

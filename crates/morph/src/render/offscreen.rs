@@ -29,9 +29,7 @@ impl Offscreen {
     ) -> Result<Self> {
         let max = device.limits().max_texture_dimension_2d;
         if width == 0 || height == 0 || width > max || height > max {
-            return Err(Error::Input(format!(
-                "render size {width}×{height} is not within 1..={max}"
-            )));
+            return Err(Error::RenderSize { width, height, max });
         }
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("kuchipaku offscreen"),
@@ -113,21 +111,20 @@ impl Offscreen {
             let _ = tx.send(r);
         });
         crate::gpu::wait(&self.renderer.device)?;
-        rx.recv()
-            .map_err(|_| Error::Gpu("readback callback never ran".into()))?
-            .map_err(|e| Error::Gpu(format!("map: {e}")))?;
+        rx.recv().map_err(|_| Error::ReadbackLost)??;
         let mut pixels = Vec::with_capacity((width * height * 4) as usize);
         {
-            let data = slice
-                .get_mapped_range()
-                .map_err(|e| Error::Gpu(format!("map: {e:?}")))?;
+            let data = slice.get_mapped_range()?;
             for row in data.chunks(self.padded_row as usize).take(height as usize) {
                 pixels.extend_from_slice(&row[..(width * 4) as usize]);
             }
         }
         self.readback.unmap();
-        RgbaImage::from_raw(width, height, pixels)
-            .ok_or_else(|| Error::Gpu("image size mismatch".into()))
+        let bytes = pixels.len();
+        RgbaImage::from_raw(width, height, pixels).ok_or(Error::ReadbackSize {
+            what: "image rows",
+            bytes,
+        })
     }
 }
 
@@ -276,11 +273,12 @@ pub fn render_frames_controlled(
     if let Some(c) = control
         && c.offsets.len() != weights_per_frame.len()
     {
-        return Err(Error::Input(format!(
-            "{} frames of control offsets for {} frames",
-            c.offsets.len(),
-            weights_per_frame.len()
-        )));
+        return Err(Error::CountMismatch {
+            what: "frames of control offsets",
+            got: c.offsets.len(),
+            per: "frames of weights",
+            expected: weights_per_frame.len(),
+        });
     }
     let mut frames =
         FrameRenderer::new(&ctx.device, &ctx.queue, face, control.map(|c| c.rig), opts)?;

@@ -45,7 +45,7 @@ impl ViewerApp {
                         let available = export::available(kind, self.render_state.is_some());
                         let r = ui.add_enabled(available.is_ok(), egui::Button::new(kind.label()));
                         let r = match &available {
-                            Err(why) => r.on_disabled_hover_text(why.clone()),
+                            Err(why) => r.on_disabled_hover_text(why.to_string()),
                             Ok(()) => r,
                         };
                         if r.clicked() {
