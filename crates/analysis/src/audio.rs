@@ -24,6 +24,9 @@ pub struct Audio {
     pub sample_rate: u32,
     /// Channels of the source before the downmix.
     pub source_channels: u16,
+    /// Bits per sample when the source was integer PCM WAV read as it is (mono samples are then
+    /// exactly `i / 2^(bits−1)`); `None` for float, compressed, downmixed-from or resampled audio.
+    pub source_bits: Option<u16>,
 }
 
 impl Audio {
@@ -41,6 +44,7 @@ impl Audio {
             samples,
             sample_rate,
             source_channels: 1,
+            source_bits: None,
         })
     }
 
@@ -56,6 +60,7 @@ impl Audio {
             samples: resample(&self.samples, self.sample_rate, rate)?,
             sample_rate: rate,
             source_channels: self.source_channels,
+            source_bits: None,
         })
     }
 }
@@ -103,6 +108,7 @@ fn collect(mut reader: AudioReader, name: &Path) -> Result<Audio> {
         samples,
         sample_rate: reader.sample_rate(),
         source_channels: reader.channels(),
+        source_bits: reader.int_bits().filter(|_| reader.channels() == 1),
     })
 }
 
@@ -243,6 +249,14 @@ impl AudioReader {
     pub fn len_hint(&self) -> Option<u64> {
         match &self.inner {
             Inner::Wav(w) => Some(w.len_hint()),
+            Inner::Other(_) => None,
+        }
+    }
+
+    /// Bits per sample of an integer PCM WAV (`None` for float WAV and other formats).
+    pub fn int_bits(&self) -> Option<u16> {
+        match &self.inner {
+            Inner::Wav(w) => w.int_bits,
             Inner::Other(_) => None,
         }
     }

@@ -97,28 +97,24 @@ impl Default for AnalyzeOptions {
 /// Julius (and the segmentation-kit) only reads 16 kHz audio.
 const JULIUS_RATE: u32 = 16_000;
 
-/// The zero runs Julius deleted from this audio, and whether they are exact (the file is the
-/// 16 kHz 16-bit WAV Julius read) or found on a 16-bit rendering of the decoded audio (only
-/// then is the audio decoded whole).
-fn zero_runs(path: &Path) -> Result<(Vec<julius::ZeroRun>, bool)> {
-    if let Ok((samples, rate)) = julius::read_i16(path)
-        && rate == JULIUS_RATE
-    {
-        return Ok((julius::find_zero_runs(&samples), true));
-    }
-    let audio = crate::audio::read_audio(path)?;
+/// The zero runs Julius deleted from this audio (as read, before any level change), and
+/// whether they are exact: the audio is the 16 kHz 16-bit mono WAV Julius read, whose samples
+/// come back exactly as 16-bit values. Otherwise they are found on a 16-bit rendering of the
+/// audio at 16 kHz.
+fn zero_runs(audio: &crate::audio::Audio) -> (Vec<julius::ZeroRun>, bool) {
+    let exact = audio.sample_rate == JULIUS_RATE && audio.source_bits == Some(16);
     let at16 = if audio.sample_rate == JULIUS_RATE {
         None
     } else {
         audio.resampled(JULIUS_RATE).ok()
     };
-    let src = at16.as_ref().unwrap_or(&audio);
+    let src = at16.as_ref().unwrap_or(audio);
     let samples: Vec<i16> = src
         .samples
         .iter()
-        .map(|x| (f64::from(*x) * 32767.0).round().clamp(-32768.0, 32767.0) as i16)
+        .map(|x| (f64::from(*x) * 32768.0).round().clamp(-32768.0, 32767.0) as i16)
         .collect();
-    Ok((julius::find_zero_runs(&samples), false))
+    (julius::find_zero_runs(&samples), exact)
 }
 
 /// A track and what it was made from: the result of [`analyze_detailed`].
@@ -153,6 +149,9 @@ pub fn analyze_detailed(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Anal
     // The audio is read once, its DC offset removed and brought to a standard level, so that a
     // line recorded 40 dB quieter gives the same track: every threshold downstream is then relative to the speech.
     let mut audio = crate::audio::read_audio(audio_path)?;
+    // Julius's zero runs are found on the samples as read (only needed for an alignment file;
+    // the scan is cheap next to the analysis).
+    let runs = opts.alignment.as_ref().map(|_| zero_runs(&audio));
     if opts.normalise_level {
         recognize::normalise_level(&mut audio.samples);
     }
@@ -167,7 +166,9 @@ pub fn analyze_detailed(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Anal
     let duration = acoustic.duration_s;
     let timing = timing_options(opts)?;
     let al = match (&opts.alignment, &opts.transcript) {
-        (Some(path), _) => Some(alignment_file(audio_path, path, duration, &timing, opts)?),
+        (Some(path), _) => Some(alignment_file(
+            audio_path, path, duration, &timing, opts, runs,
+        )?),
         (None, Some(t)) => Some(model_phones(&audio, audio_path, Some(t), opts)?),
         (None, None) if opts.phone_loop => {
             let mut al = model_phones(&audio, audio_path, None, opts)?;
@@ -229,23 +230,29 @@ pub fn track_with_alignment(
 ) -> Result<Track> {
     let timing = timing_options(opts)?;
     let duration = acoustic.duration_s;
-    let al = alignment_file(audio_path, alignment, duration, &timing, opts)?;
+    let al = alignment_file(audio_path, alignment, duration, &timing, opts, None)?;
     track_from_alignment(&al, Some(acoustic), duration, &timing)
 }
 
-/// Reads an alignment file and applies the Julius repairs and checks (see [`analyze`]).
+/// Reads an alignment file and applies the Julius repairs and checks (see [`analyze`]);
+/// `runs` are the audio's zero runs ([`zero_runs`]), found here from `audio_path` when `None`
+/// and the file is Julius output.
 fn alignment_file(
     audio_path: &Path,
     path: &Path,
     duration: f64,
     timing: &TimingOptions,
     opts: &AnalyzeOptions,
+    runs: Option<(Vec<julius::ZeroRun>, bool)>,
 ) -> Result<Alignment> {
     let mut al = read_alignment(path, opts.tier.as_deref())?;
     let is_julius = al.format == Format::JuliusPalign
         || al.format == Format::Lab && julius::looks_like_kit(&al);
     if is_julius {
-        let (runs, exact) = zero_runs(audio_path)?;
+        let (runs, exact) = match runs {
+            Some(r) => r,
+            None => zero_runs(&crate::audio::read_audio(audio_path)?),
+        };
         if runs.is_empty() {
             // Nothing was stripped: the labels are on the audio's timeline already.
         } else if opts.julius_fix {
@@ -350,5 +357,58 @@ fn fuse_calibrated_vowels(al: &mut Alignment, acoustic: &Track) {
         if best != own {
             seg.phone = format!("{}{}", V[best], if long { ":" } else { "" });
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write_wav(path: &Path, samples: &[i16], channels: u16) {
+        let spec = hound::WavSpec {
+            channels,
+            sample_rate: JULIUS_RATE,
+            bits_per_sample: 16,
+            sample_format: hound::SampleFormat::Int,
+        };
+        let mut w = hound::WavWriter::create(path, spec).unwrap();
+        for s in samples {
+            w.write_sample(*s).unwrap();
+        }
+        w.finalize().unwrap();
+    }
+
+    /// The zero runs come from the audio the pipeline read once, and equal what Julius's own
+    /// 16-bit reader sees in the same file, to the sample.
+    #[test]
+    fn zero_runs_from_the_one_read_equal_julius_reader() {
+        let dir = std::env::temp_dir().join(format!("kp_zero_runs_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // A tone with digital silence, runs of −32767 and a mixed run.
+        let mut s: Vec<i16> = (0..16000)
+            .map(|i| ((i as f32 * 0.07).sin() * 9000.0) as i16 | 1)
+            .collect();
+        s[2000..2600].fill(0);
+        s[5000..5100].fill(-32767);
+        s[9000..9300].fill(0);
+        s[9300..9500].fill(-32767);
+        let mono = dir.join("mono.wav");
+        write_wav(&mono, &s, 1);
+        let (julius_view, rate) = julius::read_i16(&mono).unwrap();
+        assert_eq!(rate, JULIUS_RATE);
+        let want = julius::find_zero_runs(&julius_view);
+        assert_eq!(want.len(), 3, "{want:?}");
+        let audio = crate::audio::read_audio(&mono).unwrap();
+        assert_eq!(audio.source_bits, Some(16));
+        assert_eq!(zero_runs(&audio), (want.clone(), true));
+
+        // Stereo (both channels alike) is downmixed: the same runs, no longer exact.
+        let stereo: Vec<i16> = s.iter().flat_map(|v| [*v, *v]).collect();
+        let st = dir.join("stereo.wav");
+        write_wav(&st, &stereo, 2);
+        let audio = crate::audio::read_audio(&st).unwrap();
+        assert_eq!(audio.source_bits, None);
+        assert_eq!(zero_runs(&audio), (want, false));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -14,6 +14,8 @@ pub(super) struct WavBlocks {
     reader: Reader,
     pub(super) sample_rate: u32,
     pub(super) channels: u16,
+    /// Bits per sample of integer PCM (`None` for float).
+    pub(super) int_bits: Option<u16>,
     float: bool,
     scale: f32,
     scratch: Vec<f32>,
@@ -97,6 +99,7 @@ impl WavBlocks {
             reader,
             sample_rate: spec.sample_rate,
             channels: spec.channels,
+            int_bits: (!float).then_some(spec.bits_per_sample),
             float,
             scale,
             scratch: Vec::new(),
