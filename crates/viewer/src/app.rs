@@ -15,7 +15,6 @@
 //! | `dialogs` | the modal dialogs and the help window |
 //! | `files` | opening, saving, relinking, autosave and recovery |
 //! | `editing` | every change to the document: one commit (undo snapshot, autosave, re-composition), keys, control points, the keyboard |
-//! | `smoke` | the smoke test and fps harness (`--exit-after`) |
 //!
 //! The live take's panel and logic are `live_panel` and `live_mode`, beside this module.
 
@@ -42,7 +41,6 @@ mod dialogs;
 mod editing;
 mod files;
 mod inspector;
-mod smoke;
 
 /// The keyboard shortcuts, for the menus, tooltips and the help panel.
 pub const SHORTCUTS: &[(&str, &str)] = &[
@@ -97,8 +95,6 @@ pub struct AppConfig {
     pub path: Option<PathBuf>,
     /// Where recent projects and untitled recovery files live.
     pub config_dir: PathBuf,
-    /// Quit after this many seconds, printing the frames per second achieved; plays in a loop.
-    pub exit_after: Option<f64>,
     pub playback: Playback,
     /// The clock for autosave and the fps count.
     pub clock: Box<dyn TimeSource>,
@@ -113,14 +109,6 @@ enum Dialog {
     Recovery(PathBuf, Box<Project>),
     Close,
     Error(String),
-}
-
-struct ExitTimer {
-    after: f64,
-    start: Option<f64>,
-    frames: u64,
-    /// When the run ended, and whether the screenshot (if any) is written.
-    finishing: Option<(f64, std::sync::Arc<std::sync::atomic::AtomicBool>)>,
 }
 
 /// The viewer. [`ViewerApp::ui`] draws one frame; eframe and the kittest harness both call it.
@@ -150,7 +138,6 @@ pub struct ViewerApp {
     pub(crate) status: (String, bool),
     dialog: Dialog,
     show_help: bool,
-    exit: Option<ExitTimer>,
     close_confirmed: bool,
     title: String,
     fps: (f64, u64, f64),
@@ -182,12 +169,6 @@ impl ViewerApp {
             status: (String::new(), false),
             dialog: Dialog::None,
             show_help: false,
-            exit: config.exit_after.map(|after| ExitTimer {
-                after,
-                start: None,
-                frames: 0,
-                finishing: None,
-            }),
             close_confirmed: false,
             title: String::new(),
             fps: (0.0, 0, 0.0),
@@ -201,14 +182,46 @@ impl ViewerApp {
                 ),
             },
         }
-        if app.exit.is_some() {
-            // Timing runs measure playback: loop the whole line.
-            let d = app.doc.duration();
-            app.playback.set_loop(Some((0.0, d)));
-            app.playback.play();
-            app.dialog = Dialog::None;
-        }
         app
+    }
+
+    /// Plays the whole line in a loop, with no dialog open: what a timing run measures.
+    pub fn play_looped(&mut self) {
+        let d = self.doc.duration();
+        self.playback.set_loop(Some((0.0, d)));
+        self.playback.play();
+        self.dialog = Dialog::None;
+    }
+
+    /// The app's clock (seconds).
+    pub fn now(&self) -> f64 {
+        self.clock.now()
+    }
+
+    /// Frames the GPU face has rendered, and its last error.
+    pub fn face_status(&self) -> (u64, Option<String>) {
+        self.face_view
+            .status
+            .lock()
+            .map(|s| (s.frames, s.error.clone()))
+            .unwrap_or((0, None))
+    }
+
+    /// Closes the window without the unsaved-changes question.
+    pub fn close_without_asking(&mut self, ctx: &egui::Context) {
+        self.close_confirmed = true;
+        ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+    }
+
+    /// The status bar's frame rate, over the last second.
+    fn measure_fps(&mut self) {
+        let now = self.clock.now();
+        let (t0, n, _) = self.fps;
+        if now - t0 >= 1.0 {
+            self.fps = (now, 0, n as f64 / (now - t0));
+        } else {
+            self.fps.1 += 1;
+        }
     }
 
     /// The status bar's message and whether it is an error.
@@ -241,7 +254,6 @@ impl ViewerApp {
     pub fn ui(&mut self, ui: &mut Ui) {
         let ctx = ui.ctx().clone();
         crate::fonts::install(&ctx);
-        self.exit_timer(&ctx);
         self.measure_fps();
         // Dropped files.
         let dropped: Vec<PathBuf> = ctx.input(|i| {

@@ -39,6 +39,7 @@ pub mod playback;
 pub mod project;
 pub mod reanalysis;
 pub mod recent;
+mod smoke;
 pub mod source;
 pub mod spectrogram;
 pub mod take;
@@ -92,23 +93,26 @@ pub fn run(opts: ViewerOptions) -> Result<()> {
             let config = AppConfig {
                 path,
                 config_dir: recent::config_dir(),
-                exit_after,
                 playback: playback::Playback::with_default_device(),
                 clock: Box::new(playback::SystemTime::default()),
             };
             let mut app = ViewerApp::new(config, cc.wgpu_render_state.as_ref());
             app.cleared_to_panel_fill = true;
+            let smoke = exit_after.map(|after| smoke::Smoke::start(after, &mut app));
             if let Some(input) = live {
                 app.start_live(input);
             }
-            Ok(Box::new(Window(app)))
+            Ok(Box::new(Window { app, smoke }))
         }),
     )
     .map_err(|e| ViewerError::Window(e.to_string()))
 }
 
-/// eframe's view of the app.
-struct Window(ViewerApp);
+/// eframe's view of the app, with the timing run when there is one.
+struct Window {
+    app: ViewerApp,
+    smoke: Option<smoke::Smoke>,
+}
 
 impl eframe::App for Window {
     fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
@@ -116,10 +120,13 @@ impl eframe::App for Window {
     }
 
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
-        self.0.ui(ui);
+        self.app.ui(ui);
+        if let Some(s) = &mut self.smoke {
+            s.after_frame(&mut self.app, ui.ctx());
+        }
     }
 
     fn on_exit(&mut self) {
-        self.0.on_exit();
+        self.app.on_exit();
     }
 }

@@ -37,7 +37,6 @@ fn crash_child() {
     let config = AppConfig {
         path: Some(path.clone()),
         config_dir: path.with_file_name("config"),
-        exit_after: None,
         playback: Playback::silent(Box::new(SystemTime::default()), "test"),
         clock: Box::new(SystemTime::default()),
     };

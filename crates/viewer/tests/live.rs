@@ -67,7 +67,6 @@ fn harness_at(fx: &Fixture, path: &Path) -> Harness<'static, ViewerApp> {
     let config = AppConfig {
         path: Some(path.to_path_buf()),
         config_dir: fx.dir.path().join("config"),
-        exit_after: None,
         playback: Playback::silent(Box::new(clock.clone()), "test: no sound device"),
         clock: Box::new(clock),
     };

@@ -65,7 +65,6 @@ fn harness(fx: &Fixture) -> Harness<'static, ViewerApp> {
     let config = AppConfig {
         path: Some(fx.project.clone()),
         config_dir: fx.dir.path().join("config"),
-        exit_after: None,
         playback: Playback::silent(Box::new(fx.clock.clone()), "test: no sound device"),
         clock: Box::new(fx.clock.clone()),
     };

@@ -57,7 +57,6 @@ fn config(fx: &Fixture, path: &Path) -> AppConfig {
     AppConfig {
         path: Some(path.to_path_buf()),
         config_dir: fx.dir.path().join("config"),
-        exit_after: None,
         playback: Playback::silent(Box::new(fx.clock.clone()), "test: no sound device"),
         clock: Box::new(fx.clock.clone()),
     }
