@@ -6,16 +6,17 @@
 //! The takes are driven deterministically: the test's source hands out a block only when the
 //! test allows it, so the snapshots show the take at a known length.
 
-use egui::{Pos2, Vec2};
+mod common;
+
+use common::*;
+use egui::Pos2;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use egui_kittest::wgpu::{WgpuTestRenderer, create_render_state, default_wgpu_setup};
 use kuchipaku_analysis::acoustic::{AcousticOptions, analyze_acoustic_file};
 use kuchipaku_live::{FileSource, LiveError, Pace, Source};
 use kuchipaku_viewer::live::{BLOCK_S, LiveInput, Opener};
-use kuchipaku_viewer::playback::{MockTime, Playback};
 use kuchipaku_viewer::source::TrackOrigin;
-use kuchipaku_viewer::{AppConfig, Project, ViewerApp};
+use kuchipaku_viewer::{Project, ViewerApp};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
@@ -23,65 +24,8 @@ use std::time::{Duration, Instant};
 /// Samples per block of the 16 kHz test file.
 const BLOCK: usize = 160;
 
-fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(name)
-}
-
 fn wav() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/sample/spk1_s01.wav")
-}
-
-struct Fixture {
-    dir: tempfile::TempDir,
-    project: PathBuf,
-}
-
-/// A line with the bundled face, whose face and mapping a take starts from.
-fn fixture() -> Fixture {
-    let dir = tempfile::tempdir().expect("tempdir");
-    for f in ["spk1_s01.wav", "ict_face_arkit.mapping.json"] {
-        std::fs::copy(data(f), dir.path().join(f)).expect("copy test data");
-    }
-    let project = dir.path().join("line.kuchipaku.json");
-    let mut p = Project {
-        audio: Some(dir.path().join("spk1_s01.wav")),
-        mapping: Some(dir.path().join("ict_face_arkit.mapping.json")),
-        face: Some(
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/face/ict_face_arkit.glb"),
-        ),
-        ..Project::default()
-    };
-    p.settings.fps = 60.0;
-    p.save(&project).expect("save fixture project");
-    Fixture { dir, project }
-}
-
-fn harness_at(fx: &Fixture, path: &Path) -> Harness<'static, ViewerApp> {
-    let rs = create_render_state(
-        default_wgpu_setup(),
-        egui_wgpu::RendererOptions::PREDICTABLE,
-    );
-    let clock = MockTime::default();
-    let config = AppConfig {
-        path: Some(path.to_path_buf()),
-        config_dir: fx.dir.path().join("config"),
-        playback: Playback::silent(Box::new(clock.clone()), "test: no sound device"),
-        clock: Box::new(clock),
-    };
-    let app = ViewerApp::new(config, Some(&rs));
-    let mut h = Harness::builder()
-        .with_size(Vec2::new(1280.0, 720.0))
-        .with_step_dt(1.0 / 30.0)
-        .renderer(WgpuTestRenderer::from_render_state(rs))
-        .build_ui_state(|ui, app: &mut ViewerApp| app.ui(ui), app);
-    h.run_steps(4);
-    h
-}
-
-fn harness(fx: &Fixture) -> Harness<'static, ViewerApp> {
-    harness_at(fx, &fx.project)
 }
 
 /// Steps the UI until `done` holds (the take's thread runs beside it).
@@ -151,25 +95,12 @@ impl Source for Gated {
     }
 }
 
-/// Mean absolute difference of two images inside a rectangle (points = pixels here).
-fn region_diff(a: &image::RgbaImage, b: &image::RgbaImage, r: egui::Rect) -> f64 {
-    let mut sum = 0u64;
-    let mut n = 0u64;
-    for y in r.top() as u32..r.bottom() as u32 {
-        for x in r.left() as u32..r.right() as u32 {
-            let (p, q) = (a.get_pixel(x, y), b.get_pixel(x, y));
-            for c in 0..3 {
-                sum += u64::from(p[c].abs_diff(q[c]));
-            }
-            n += 3;
-        }
-    }
-    sum as f64 / n.max(1) as f64
-}
-
 #[test]
 fn a_file_as_live_moves_the_face_grows_the_take_and_equals_the_offline_analysis() {
-    let fx = fixture();
+    let fx = fixture(Line {
+        alignment: false,
+        face: true,
+    });
     let mut h = harness(&fx);
     let gate = Gate::default();
     h.state_mut()
@@ -293,7 +224,10 @@ impl Source for Vanishing {
 
 #[test]
 fn an_input_that_fails_mid_take_is_a_message_and_the_take_so_far_is_kept() {
-    let fx = fixture();
+    let fx = fixture(Line {
+        alignment: false,
+        face: true,
+    });
     let mut h = harness(&fx);
     h.state_mut().start_live_from(
         "a device that goes away".into(),
@@ -330,7 +264,10 @@ fn an_input_that_fails_mid_take_is_a_message_and_the_take_so_far_is_kept() {
 
 #[test]
 fn a_saved_take_is_a_wav_and_a_project_that_open_again() {
-    let fx = fixture();
+    let fx = fixture(Line {
+        alignment: false,
+        face: true,
+    });
     let mut h = harness(&fx);
     h.state_mut().start_live_from(
         "spk1_s01.wav, fast".into(),
@@ -393,7 +330,10 @@ fn a_saved_take_is_a_wav_and_a_project_that_open_again() {
 
 #[test]
 fn no_input_device_is_a_message_and_the_line_stays_open() {
-    let fx = fixture();
+    let fx = fixture(Line {
+        alignment: false,
+        face: true,
+    });
     let mut h = harness(&fx);
     h.state_mut().start_live(LiveInput::Device {
         library: "libkuchipaku-no-such-library.so.2".into(),
@@ -414,7 +354,10 @@ fn no_input_device_is_a_message_and_the_line_stays_open() {
 
 #[test]
 fn the_live_toggle_records_the_chosen_input_until_it_is_pressed_again() {
-    let fx = fixture();
+    let fx = fixture(Line {
+        alignment: false,
+        face: true,
+    });
     let mut h = harness(&fx);
     h.state_mut().live.input = LiveInput::File(wav());
     h.get_by_label("Live").click();
@@ -432,7 +375,10 @@ fn the_live_toggle_records_the_chosen_input_until_it_is_pressed_again() {
 
 #[test]
 fn opening_another_line_mid_take_ends_the_take_and_keeps_it_in_the_takes_folder() {
-    let fx = fixture();
+    let fx = fixture(Line {
+        alignment: false,
+        face: true,
+    });
     let mut h = harness(&fx);
     let gate = Gate::default();
     h.state_mut()
@@ -462,7 +408,10 @@ fn opening_another_line_mid_take_ends_the_take_and_keeps_it_in_the_takes_folder(
 
 #[test]
 fn closing_the_viewer_mid_take_keeps_the_take_in_the_takes_folder() {
-    let fx = fixture();
+    let fx = fixture(Line {
+        alignment: false,
+        face: true,
+    });
     let mut h = harness(&fx);
     let gate = Gate::default();
     h.state_mut()
@@ -485,7 +434,10 @@ fn closing_the_viewer_mid_take_keeps_the_take_in_the_takes_folder() {
 fn a_capture_device_records_a_take_through_alsa() {
     // ALSA's `null` device: a real capture stream (opening, the rate and channel request,
     // blocking reads) that hears silence, so no sound card is needed.
-    let fx = fixture();
+    let fx = fixture(Line {
+        alignment: false,
+        face: true,
+    });
     let mut h = harness(&fx);
     h.state_mut().start_live(LiveInput::Device {
         library: kuchipaku_audio::LIBRARY.into(),

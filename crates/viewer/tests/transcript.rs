@@ -3,80 +3,20 @@
 //! and an empty text are named; a transcript of another sentence is aligned with a warning; the
 //! transcript is saved, autosaved, undone and re-aligned when the project opens.
 
+mod common;
+
+use common::*;
 use egui::accesskit::Role;
-use egui::{Key, Modifiers, Vec2};
+use egui::{Key, Modifiers};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use egui_kittest::wgpu::{WgpuTestRenderer, create_render_state, default_wgpu_setup};
-use kuchipaku_viewer::playback::{MockTime, Playback};
 use kuchipaku_viewer::source::{PhoneSource, check_transcript};
-use kuchipaku_viewer::{AppConfig, PhonesFrom, Project, ViewerApp};
-use std::path::{Path, PathBuf};
+use kuchipaku_viewer::{PhonesFrom, Project, ViewerApp};
 
 /// What the bundled sample says (`assets/sample/spk1_s01.txt`).
 const SAMPLE_TEXT: &str = "ままがぱんおたべるのー sp いもーとわぼんやりみていた";
 /// Another sentence of the corpus (`tests/corpus/wav/spk0_s02.txt`), about as long.
 const OTHER_TEXT: &str = "あおいうみおみにーくので sp ぼーしとみずぎおもっていきます";
-
-fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(name)
-}
-
-struct Fixture {
-    dir: tempfile::TempDir,
-    project: PathBuf,
-    clock: MockTime,
-}
-
-/// A saved project of the sample line with its Julius alignment (no face: the lanes and the
-/// inspector are what these tests look at).
-fn fixture() -> Fixture {
-    let dir = tempfile::tempdir().expect("tempdir");
-    for f in [
-        "spk1_s01.wav",
-        "spk1_s01.julius.lab",
-        "ict_face_arkit.mapping.json",
-    ] {
-        std::fs::copy(data(f), dir.path().join(f)).expect("copy test data");
-    }
-    let project = dir.path().join("line.kuchipaku.json");
-    let mut p = Project {
-        audio: Some(dir.path().join("spk1_s01.wav")),
-        alignment: Some(dir.path().join("spk1_s01.julius.lab")),
-        mapping: Some(dir.path().join("ict_face_arkit.mapping.json")),
-        ..Project::default()
-    };
-    p.settings.fps = 60.0;
-    p.save(&project).expect("save fixture project");
-    Fixture {
-        dir,
-        project,
-        clock: MockTime::default(),
-    }
-}
-
-fn harness(fx: &Fixture) -> Harness<'static, ViewerApp> {
-    let rs = create_render_state(
-        default_wgpu_setup(),
-        egui_wgpu::RendererOptions::PREDICTABLE,
-    );
-    let config = AppConfig {
-        path: Some(fx.project.clone()),
-        config_dir: fx.dir.path().join("config"),
-        playback: Playback::silent(Box::new(fx.clock.clone()), "test: no sound device"),
-        clock: Box::new(fx.clock.clone()),
-    };
-    let app = ViewerApp::new(config, Some(&rs));
-    let mut h = Harness::builder()
-        .with_size(Vec2::new(1280.0, 720.0))
-        .with_step_dt(1.0 / 30.0)
-        .renderer(WgpuTestRenderer::from_render_state(rs))
-        .build_ui_state(|ui, app: &mut ViewerApp| app.ui(ui), app);
-    h.run_steps(4);
-    h
-}
 
 /// Types `text` into the transcript field (replacing what is there) and leaves the field.
 fn type_transcript(h: &mut Harness<'_, ViewerApp>, text: &str) {
@@ -125,7 +65,10 @@ fn press_align(h: &mut Harness<'_, ViewerApp>) {
 
 #[test]
 fn typing_the_transcript_and_align_put_its_phones_in_the_lane() {
-    let fx = fixture();
+    let fx = fixture(Line {
+        alignment: true,
+        face: false,
+    });
     let mut h = harness(&fx);
     let file_phones = spoken(h.state());
     let file_timing = h.state().doc.phones.clone();
@@ -210,7 +153,10 @@ fn typing_the_transcript_and_align_put_its_phones_in_the_lane() {
 
 #[test]
 fn a_kanji_or_an_empty_transcript_is_named_and_the_phones_stay() {
-    let fx = fixture();
+    let fx = fixture(Line {
+        alignment: true,
+        face: false,
+    });
     let mut h = harness(&fx);
     let file_phones = spoken(h.state());
     type_transcript(&mut h, "ままが猫");
@@ -243,7 +189,10 @@ fn a_kanji_or_an_empty_transcript_is_named_and_the_phones_stay() {
 
 #[test]
 fn a_transcript_of_another_sentence_is_aligned_with_a_warning() {
-    let fx = fixture();
+    let fx = fixture(Line {
+        alignment: true,
+        face: false,
+    });
     let mut h = harness(&fx);
     type_transcript(&mut h, OTHER_TEXT);
     // Ctrl+Enter aligns too.
@@ -285,7 +234,10 @@ fn a_transcript_of_another_sentence_is_aligned_with_a_warning() {
 
 #[test]
 fn the_transcript_is_saved_autosaved_and_realigned_when_the_project_opens() {
-    let fx = fixture();
+    let fx = fixture(Line {
+        alignment: true,
+        face: false,
+    });
     let mut h = harness(&fx);
     type_transcript(&mut h, SAMPLE_TEXT);
     // Autosave writes the typed text to the recovery file.

@@ -1,149 +1,22 @@
 //! The viewer driven through its UI with egui_kittest, rendered with wgpu (lavapipe in CI):
 //! snapshots of the main layouts and the artist's basic flow.
 
+mod common;
+
+use common::*;
 use egui::{Key, Modifiers, Pos2, Vec2};
-use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use egui_kittest::wgpu::{WgpuTestRenderer, create_render_state, default_wgpu_setup};
+use egui_kittest::wgpu::{create_render_state, default_wgpu_setup};
+use kuchipaku_viewer::ViewerApp;
 use kuchipaku_viewer::edit::{CurveId, KeyRef};
-use kuchipaku_viewer::playback::{MockTime, Playback};
-use kuchipaku_viewer::{AppConfig, Project, ViewerApp};
-use std::path::{Path, PathBuf};
-
-fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(name)
-}
-
-fn face_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/face/ict_face_arkit.glb")
-}
-
-struct Fixture {
-    dir: tempfile::TempDir,
-    project: PathBuf,
-    clock: MockTime,
-}
-
-/// A project in a temp folder beside copies of the test audio, alignment and mapping.
-fn fixture(face: bool) -> Fixture {
-    let dir = tempfile::tempdir().expect("tempdir");
-    for f in [
-        "spk1_s01.wav",
-        "spk1_s01.julius.lab",
-        "ict_face_arkit.mapping.json",
-    ] {
-        std::fs::copy(data(f), dir.path().join(f)).expect("copy test data");
-    }
-    let project = dir.path().join("line.kuchipaku.json");
-    let mut p = Project {
-        audio: Some(dir.path().join("spk1_s01.wav")),
-        alignment: Some(dir.path().join("spk1_s01.julius.lab")),
-        mapping: Some(dir.path().join("ict_face_arkit.mapping.json")),
-        face: face.then(face_path),
-        ..Project::default()
-    };
-    p.settings.fps = 60.0;
-    p.save(&project).expect("save fixture project");
-    Fixture {
-        dir,
-        project,
-        clock: MockTime::default(),
-    }
-}
-
-fn config(fx: &Fixture, path: &Path) -> AppConfig {
-    AppConfig {
-        path: Some(path.to_path_buf()),
-        config_dir: fx.dir.path().join("config"),
-        playback: Playback::silent(Box::new(fx.clock.clone()), "test: no sound device"),
-        clock: Box::new(fx.clock.clone()),
-    }
-}
-
-fn harness(fx: &Fixture, path: &Path) -> Harness<'static, ViewerApp> {
-    let rs = create_render_state(
-        default_wgpu_setup(),
-        egui_wgpu::RendererOptions::PREDICTABLE,
-    );
-    let app = ViewerApp::new(config(fx, path), Some(&rs));
-    let mut h = Harness::builder()
-        .with_size(Vec2::new(1280.0, 720.0))
-        // Real frame times, so double-clicks (< 0.3 s apart) register.
-        .with_step_dt(1.0 / 30.0)
-        .renderer(WgpuTestRenderer::from_render_state(rs))
-        .build_ui_state(|ui, app: &mut ViewerApp| app.ui(ui), app);
-    h.run_steps(4);
-    h
-}
-
-#[allow(dead_code)]
-fn click(h: &mut Harness<'_, ViewerApp>, p: Pos2) {
-    h.hover_at(p);
-    h.step();
-    h.drag_at(p);
-    h.step();
-    h.event(egui::Event::PointerButton {
-        pos: p,
-        button: egui::PointerButton::Primary,
-        pressed: false,
-        modifiers: Modifiers::NONE,
-    });
-    h.step();
-}
-
-fn double_click(h: &mut Harness<'_, ViewerApp>, p: Pos2) {
-    h.hover_at(p);
-    h.step();
-    for _ in 0..2 {
-        h.drag_at(p);
-        h.step();
-        h.event(egui::Event::PointerButton {
-            pos: p,
-            button: egui::PointerButton::Primary,
-            pressed: false,
-            modifiers: Modifiers::NONE,
-        });
-        h.step();
-    }
-    h.step();
-}
-
-fn drag(h: &mut Harness<'_, ViewerApp>, from: Pos2, to: Pos2) {
-    h.hover_at(from);
-    h.step();
-    h.drag_at(from);
-    h.step();
-    for i in 1..=5 {
-        h.hover_at(from + (to - from) * (i as f32 / 5.0));
-        h.step();
-    }
-    h.drop_at(to);
-    h.step();
-    h.step();
-}
-
-/// Mean absolute difference of two images inside a rectangle (in points = pixels here).
-fn region_diff(a: &image::RgbaImage, b: &image::RgbaImage, r: egui::Rect) -> f64 {
-    let mut sum = 0u64;
-    let mut n = 0u64;
-    for y in r.top() as u32..r.bottom() as u32 {
-        for x in r.left() as u32..r.right() as u32 {
-            let (p, q) = (a.get_pixel(x, y), b.get_pixel(x, y));
-            for c in 0..3 {
-                sum += u64::from(p[c].abs_diff(q[c]));
-            }
-            n += 3;
-        }
-    }
-    sum as f64 / n.max(1) as f64
-}
 
 #[test]
 fn add_drag_undo_save_reopen() {
-    let fx = fixture(true);
-    let mut h = harness(&fx, &fx.project);
+    let fx = fixture(Line {
+        alignment: true,
+        face: true,
+    });
+    let mut h = harness(&fx);
     assert!(
         h.state().doc.problems.is_empty(),
         "{:?}",
@@ -239,7 +112,7 @@ fn add_drag_undo_save_reopen() {
     let scene = h.state().doc.project.scene.clone();
     let settings = h.state().doc.project.settings.clone();
     drop(h);
-    let h2 = harness(&fx, &fx.project);
+    let h2 = harness(&fx);
     assert_eq!(h2.state().doc.project.scene, scene);
     assert_eq!(h2.state().doc.project.settings, settings);
     assert!(!h2.state().doc.is_dirty());
@@ -247,8 +120,11 @@ fn add_drag_undo_save_reopen() {
 
 #[test]
 fn keyboard_insert_select_delete() {
-    let fx = fixture(false);
-    let mut h = harness(&fx, &fx.project);
+    let fx = fixture(Line {
+        alignment: true,
+        face: false,
+    });
+    let mut h = harness(&fx);
     h.state_mut().playback.seek(1.0);
     h.run_steps(1);
     h.key_press(Key::I);
@@ -274,8 +150,11 @@ fn keyboard_insert_select_delete() {
 
 #[test]
 fn snapshot_main_window() {
-    let fx = fixture(true);
-    let mut h = harness(&fx, &fx.project);
+    let fx = fixture(Line {
+        alignment: true,
+        face: true,
+    });
+    let mut h = harness(&fx);
     {
         let app = h.state_mut();
         app.playback.seek(0.52);
@@ -307,7 +186,10 @@ fn snapshot_main_window() {
 
 #[test]
 fn snapshot_missing_files_and_help() {
-    let fx = fixture(false);
+    let fx = fixture(Line {
+        alignment: true,
+        face: false,
+    });
     let path = fx.dir.path().join("missing.kuchipaku.json");
     std::fs::write(
         &path,
@@ -315,7 +197,7 @@ fn snapshot_missing_files_and_help() {
             "alignment":"spk1_s01.julius.lab","mapping":"ict_face_arkit.mapping.json"}"#,
     )
     .expect("write");
-    let mut h = harness(&fx, &path);
+    let mut h = harness_at(&fx, &path);
     let problems: Vec<_> = h
         .state()
         .doc
@@ -333,13 +215,16 @@ fn snapshot_missing_files_and_help() {
 
 #[test]
 fn corrupt_and_future_projects_show_a_message_and_stay_untouched() {
-    let fx = fixture(false);
+    let fx = fixture(Line {
+        alignment: true,
+        face: false,
+    });
     let bad = fx.dir.path().join("bad.kuchipaku.json");
     let future = fx.dir.path().join("future.kuchipaku.json");
     std::fs::write(&bad, "{\"format\": \"kuchipaku-project\", \"version\": 1, ").expect("write");
     let future_text = r#"{"format":"kuchipaku-project","version":99}"#;
     std::fs::write(&future, future_text).expect("write");
-    let mut h = harness(&fx, &fx.project);
+    let mut h = harness(&fx);
     h.state_mut().open(&bad);
     h.run_steps(2);
     assert!(
@@ -382,7 +267,10 @@ fn corrupt_and_future_projects_show_a_message_and_stay_untouched() {
 #[test]
 fn exports_track_weights_gltf_and_png_frames() {
     use kuchipaku_viewer::export::{self, ExportKind};
-    let fx = fixture(true);
+    let fx = fixture(Line {
+        alignment: true,
+        face: true,
+    });
     let rs = create_render_state(
         default_wgpu_setup(),
         egui_wgpu::RendererOptions::PREDICTABLE,
@@ -549,8 +437,11 @@ fn exports_track_weights_gltf_and_png_frames() {
 
 #[test]
 fn control_point_drag_keys_an_offset_and_undo_removes_it() {
-    let fx = fixture(true);
-    let mut h = harness(&fx, &fx.project);
+    let fx = fixture(Line {
+        alignment: true,
+        face: true,
+    });
+    let mut h = harness(&fx);
     h.state_mut().playback.seek(0.52);
     h.run_steps(2);
     let before_img = h.render().expect("render");
@@ -626,7 +517,7 @@ fn control_point_drag_keys_an_offset_and_undo_removes_it() {
     assert_eq!(saved[1]["keys"].as_array().map(Vec::len), Some(1), "{json}");
 
     // Reopened, the keyed offset deforms the face without the handles switched on.
-    let reopened = harness(&fx, &fx.project);
+    let reopened = harness(&fx);
     let mut reopened = reopened;
     reopened.state_mut().playback.seek(0.52);
     reopened.run_steps(3);
@@ -647,8 +538,11 @@ fn control_point_drag_keys_an_offset_and_undo_removes_it() {
 
 #[test]
 fn target_offset_lane_keys_a_weight_offset() {
-    let fx = fixture(true);
-    let mut h = harness(&fx, &fx.project);
+    let fx = fixture(Line {
+        alignment: true,
+        face: true,
+    });
+    let mut h = harness(&fx);
     h.state_mut().playback.seek(0.52);
     h.run_steps(2);
     let smile0 = h
