@@ -60,32 +60,15 @@ impl ViewerApp {
                 }
             });
             ui.menu_button("Edit", |ui| {
-                let undo = self
-                    .history
-                    .undo_label()
-                    .map(|l| format!("Undo {l}"))
-                    .unwrap_or_else(|| "Undo".into());
-                if ui
-                    .add_enabled(
-                        self.history.can_undo(),
-                        egui::Button::new(undo).shortcut_text("Ctrl+Z"),
-                    )
-                    .clicked()
-                {
+                let label = |l: Option<&str>| l.map(str::to_owned);
+                let (undo, redo) = (
+                    label(self.history.undo_label()),
+                    label(self.history.redo_label()),
+                );
+                if history_item(ui, "Undo", undo.as_deref(), "Ctrl+Z") {
                     self.undo();
                 }
-                let redo = self
-                    .history
-                    .redo_label()
-                    .map(|l| format!("Redo {l}"))
-                    .unwrap_or_else(|| "Redo".into());
-                if ui
-                    .add_enabled(
-                        self.history.can_redo(),
-                        egui::Button::new(redo).shortcut_text("Ctrl+Y"),
-                    )
-                    .clicked()
-                {
+                if history_item(ui, "Redo", redo.as_deref(), "Ctrl+Y") {
                     self.redo();
                 }
                 ui.separator();
@@ -277,4 +260,15 @@ impl ViewerApp {
             });
         });
     }
+}
+
+/// An Undo or Redo menu item: `verb` and the change it would undo or redo (disabled when there
+/// is none). True when clicked.
+fn history_item(ui: &mut egui::Ui, verb: &str, change: Option<&str>, shortcut: &str) -> bool {
+    let text = change.map_or_else(|| verb.to_string(), |l| format!("{verb} {l}"));
+    ui.add_enabled(
+        change.is_some(),
+        egui::Button::new(text).shortcut_text(shortcut),
+    )
+    .clicked()
 }
