@@ -15,6 +15,7 @@
 //! | `dialogs` | the modal dialogs and the help window |
 //! | `files` | opening, saving, relinking, autosave and recovery |
 //! | `editing` | every change to the document: one commit (undo snapshot, autosave, re-composition), keys, control points, the keyboard |
+//! | `run` | what a harness around the window uses: loop the line, the clock, the face's frame count, close |
 //!
 //! The live take's panel and logic are `live_panel` and `live_mode`, beside this module.
 
@@ -41,6 +42,7 @@ mod dialogs;
 mod editing;
 mod files;
 mod inspector;
+mod run;
 
 /// The keyboard shortcuts, for the menus, tooltips and the help panel.
 pub const SHORTCUTS: &[(&str, &str)] = &[
@@ -183,45 +185,6 @@ impl ViewerApp {
             },
         }
         app
-    }
-
-    /// Plays the whole line in a loop, with no dialog open: what a timing run measures.
-    pub fn play_looped(&mut self) {
-        let d = self.doc.duration();
-        self.playback.set_loop(Some((0.0, d)));
-        self.playback.play();
-        self.dialog = Dialog::None;
-    }
-
-    /// The app's clock (seconds).
-    pub fn now(&self) -> f64 {
-        self.clock.now()
-    }
-
-    /// Frames the GPU face has rendered, and its last error.
-    pub fn face_status(&self) -> (u64, Option<String>) {
-        self.face_view
-            .status
-            .lock()
-            .map(|s| (s.frames, s.error.clone()))
-            .unwrap_or((0, None))
-    }
-
-    /// Closes the window without the unsaved-changes question.
-    pub fn close_without_asking(&mut self, ctx: &egui::Context) {
-        self.close_confirmed = true;
-        ctx.send_viewport_cmd(egui::ViewportCommand::Close);
-    }
-
-    /// The status bar's frame rate, over the last second.
-    fn measure_fps(&mut self) {
-        let now = self.clock.now();
-        let (t0, n, _) = self.fps;
-        if now - t0 >= 1.0 {
-            self.fps = (now, 0, n as f64 / (now - t0));
-        } else {
-            self.fps.1 += 1;
-        }
     }
 
     /// The status bar's message and whether it is an error.

@@ -4,6 +4,17 @@ use super::*;
 use crate::theme;
 
 impl ViewerApp {
+    /// The status bar's frame rate, over the last second.
+    pub(super) fn measure_fps(&mut self) {
+        let now = self.clock.now();
+        let (t0, n, _) = self.fps;
+        if now - t0 >= 1.0 {
+            self.fps = (now, 0, n as f64 / (now - t0));
+        } else {
+            self.fps.1 += 1;
+        }
+    }
+
     pub(super) fn menu_bar(&mut self, ui: &mut Ui) {
         egui::MenuBar::new().ui(ui, |ui| {
             ui.menu_button("File", |ui| {
