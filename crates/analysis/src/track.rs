@@ -153,7 +153,7 @@ impl Track {
 
     /// Parses a track JSON, checking the version and the shape of the weight matrix.
     pub fn from_json(text: &str) -> Result<Self, TrackError> {
-        let t: Track = serde_json::from_str(text).map_err(|e| TrackError::Json(e.to_string()))?;
+        let t: Track = serde_json::from_str(text).map_err(TrackError::Json)?;
         if t.version > TRACK_VERSION {
             return Err(TrackError::Version(t.version));
         }
@@ -188,7 +188,7 @@ impl Track {
 #[derive(Debug, thiserror::Error)]
 pub enum TrackError {
     #[error("not a kuchipaku track: {0}")]
-    Json(String),
+    Json(#[source] serde_json::Error),
     #[error("track version {0} is newer than this kuchipaku understands")]
     Version(u32),
     #[error("invalid track: {0}")]

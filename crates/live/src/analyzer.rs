@@ -17,7 +17,7 @@ impl LiveAnalyzer {
     /// An analyser for interleaved audio of `channels` at `rate` Hz.
     pub fn new(rate: u32, channels: usize, opts: AcousticOptions) -> Result<Self, LiveError> {
         if channels == 0 {
-            return Err(LiveError::Input("the input has no channels".into()));
+            return Err(LiveError::NoChannels);
         }
         Ok(Self {
             inner: StreamAnalyzer::new(rate, opts)?,

@@ -8,8 +8,15 @@ pub enum LiveError {
     /// The sound device: no library, no device, a refused rate, a device that went away.
     #[error(transparent)]
     Device(#[from] kuchipaku_audio::Error),
-    #[error("{0}")]
-    Input(String),
+    /// An input that says it has no channels.
+    #[error("the input has no channels")]
+    NoChannels,
+    /// The latency measurement's test signal holds no steady stretch to measure against.
+    #[error("latency signal too short")]
+    LatencySignalTooShort,
+    /// The latency measurement's output never answered an event of its test signal.
+    #[error("the output never crossed half-way ({half:.3}) around the event at {at_s:.3} s")]
+    LatencyNoResponse { half: f32, at_s: f64 },
     /// The VMC target is no address (`HOST:PORT`) or its host does not resolve.
     #[error("VMC target {target}: {message}")]
     VmcTarget { target: String, message: String },

@@ -110,7 +110,7 @@ pub fn measure(
             .collect();
         steady.sort_by(f32::total_cmp);
         let Some(&level) = steady.get(steady.len() / 2) else {
-            return Err(LiveError::Input("latency signal too short".into()));
+            return Err(LiveError::LatencySignalTooShort);
         };
         let half = level / 2.0;
         let first = |t: f64, rising: bool| {
@@ -127,9 +127,7 @@ pub fn measure(
                 .map(|(_, heard)| heard - t)
         };
         let (Some(a), Some(b)) = (first(on, true), first(off, false)) else {
-            return Err(LiveError::Input(format!(
-                "the output never crossed half-way ({half:.3}) around the event at {on:.3} s"
-            )));
+            return Err(LiveError::LatencyNoResponse { half, at_s: on });
         };
         onset_s.push(a);
         release_s.push(b);

@@ -43,10 +43,10 @@ pub enum ViewerError {
     Transcript(#[source] kuchipaku_analysis::Error),
     /// The window or GPU could not be started (no display, no adapter).
     #[error("cannot start the viewer window: {0}")]
-    Window(String),
-    /// Live input: a take that cannot be encoded or saved.
-    #[error("live take: {0}")]
-    Live(String),
+    Window(#[source] eframe::Error),
+    /// Live input: a take that cannot be encoded as WAV.
+    #[error("live take: cannot encode the take: {0}")]
+    TakeWav(#[source] hound::Error),
     /// Export failed.
     #[error("export to {path}: {source}")]
     Export {

@@ -105,7 +105,7 @@ pub fn run(opts: ViewerOptions) -> Result<()> {
             Ok(Box::new(Window { app, smoke }))
         }),
     )
-    .map_err(|e| ViewerError::Window(e.to_string()))
+    .map_err(ViewerError::Window)
 }
 
 /// eframe's view of the app, with the timing run when there is one.

@@ -59,7 +59,7 @@ impl Take {
             sample_format: hound::SampleFormat::Float,
         };
         let mut bytes = std::io::Cursor::new(Vec::with_capacity(44 + samples.len() * 4));
-        let wav_error = |e: hound::Error| ViewerError::Live(format!("cannot encode the take: {e}"));
+        let wav_error = ViewerError::TakeWav;
         let mut w = hound::WavWriter::new(&mut bytes, spec).map_err(wav_error)?;
         for s in samples {
             w.write_sample(*s).map_err(wav_error)?;
