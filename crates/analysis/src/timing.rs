@@ -39,7 +39,11 @@
 //!    `(1 − vowel_floor)·vowel_open_min` = 0.35 of its target: above the 0.25 at which a mouth
 //!    counts as closed, however short the vowel (one frame at 24 fps still opens) and however
 //!    near a closure. In segments labelled silence where the audio is plainly speech (an
-//!    aligner that ate a weak onset), the acoustic vowel weights show through.
+//!    aligner that ate a weak onset), the acoustic vowel weights show through. A consonant
+//!    longer than `long_consonant_ms` (120) that is as loud as the speech is voiced: the lips
+//!    are apart, and the shape the vowels around it give is opened to at least
+//!    `long_consonant_open` (0.35), so a phone loop that reads a vowel as one long consonant
+//!    does not shut the mouth on it.
 //!
 //! Curves are continuous in time: every change is a smoothstep or an exponential, except a
 //! closure's onset, which may snap when the phone before it is short, and the forced frame of a
@@ -130,6 +134,8 @@ struct TimingFile {
     short_pause_ms: f64,
     openness_floor: f32,
     loudness_range_db: f32,
+    long_consonant_ms: f64,
+    long_consonant_open: f32,
 }
 
 fn builtin_file() -> &'static TimingFile {
@@ -173,6 +179,16 @@ pub struct TimingOptions {
     pub loudness_range_db: f32,
     /// Let the acoustic vowel weights show in labelled silences that are loud (default true).
     pub acoustic_in_silence: bool,
+    /// A consonant other than a lip closure, nasal or geminate that lasts longer than this (ms,
+    /// default 120: longer than Japanese stops, flaps and most fricatives) and is as loud as
+    /// the speech around it (the acoustic track's level) is voiced speech: there the mouth keeps
+    /// the shape the vowels around it give, opened to at least
+    /// [`long_consonant_open`](Self::long_consonant_open). A phone loop that reads a vowel as one
+    /// long consonant then no longer shuts the mouth on it; short consonants are untouched.
+    pub long_consonant_ms: f64,
+    /// Least openness (largest vowel weight) in a long, loud consonant, scaled by how plainly
+    /// the frame is speech, 0..1 (default 0.35, a vowel centre's own least).
+    pub long_consonant_open: f32,
     /// The phone table.
     pub phones: PhoneMap,
 }
@@ -194,6 +210,8 @@ impl Default for TimingOptions {
             openness_floor: f.openness_floor,
             loudness_range_db: f.loudness_range_db,
             acoustic_in_silence: true,
+            long_consonant_ms: f.long_consonant_ms,
+            long_consonant_open: f.long_consonant_open,
             phones: PhoneMap::builtin(),
         }
     }
@@ -259,7 +277,11 @@ impl TimingOptions {
                 self.max_ramp_fraction
             )));
         }
+        if !(self.long_consonant_ms.is_finite() && self.long_consonant_ms >= 0.0) {
+            return Err(Error::Parameter("long_consonant_ms must be ≥ 0".into()));
+        }
         for (name, v, hi) in [
+            ("long_consonant_open", self.long_consonant_open, 1.0),
             ("openness_floor", self.openness_floor, 1.0),
             ("vowel_open_min", self.vowel_open_min, 1.0),
             ("vowel_floor", self.vowel_floor, 0.5),
@@ -366,6 +388,9 @@ pub fn track_from_alignment(
             .map(|v| a.shape_index(v))
             .collect::<Vec<Option<usize>>>()
     });
+    // The speech level, once: what "plainly speech" is measured against.
+    let reference = acoustic.and_then(|a| speech_level(&a.loudness_db));
+    let long_consonant_s = opts.long_consonant_ms / 1000.0;
     let margin = opts.centre_margin;
     let keep = 1.0 - f64::from(opts.vowel_floor);
     let open_min = f64::from(opts.vowel_open_min);
@@ -451,13 +476,28 @@ pub fn track_from_alignment(
         }
         row[ci] = (c + (1.0 - c) * shape[5]).clamp(0.0, 1.0) as f32;
 
+        // A long consonant as loud as the speech around it: the lips are apart.
+        if let (Some(r), Some(v)) = (reference, here)
+            && v.info.class == PhoneClass::Consonant
+            && v.ve - v.vs > long_consonant_s
+            && c == 0.0
+        {
+            let want = opts.long_consonant_open * speechiness(acoustic, n, r);
+            let m = row[..5].iter().copied().fold(0.0f32, f32::max);
+            if m > 1e-4 && m < want {
+                for w in row[..5].iter_mut() {
+                    *w = (*w * want / m).clamp(0.0, 1.0);
+                }
+            }
+        }
         // Speech inside a labelled silence: show what the acoustics hear, never above it.
         if opts.acoustic_in_silence
             && let (Some(a), Some(idx), Some(v)) = (acoustic, acoustic_vowels.as_ref(), here)
             && v.info.class == PhoneClass::Silence
             && c == 0.0
+            && let Some(r) = reference
         {
-            let s = speechiness(a, n);
+            let s = speechiness(Some(a), n, r);
             if s > 0.0
                 && let Some(arow) = a.weights.get(n)
             {
@@ -563,8 +603,8 @@ fn frame_of(t: f64, fps: f64, frames: usize) -> usize {
 }
 
 /// 0..1: how clearly frame `n` is speech, from loudness relative to the track's speech level.
-fn speechiness(a: &Track, n: usize) -> f32 {
-    let (Some(&l), Some(reference)) = (a.loudness_db.get(n), speech_level(&a.loudness_db)) else {
+fn speechiness(a: Option<&Track>, n: usize, reference: f32) -> f32 {
+    let Some(&l) = a.and_then(|a| a.loudness_db.get(n)) else {
         return 0.0;
     };
     // Within 12 dB of the speech level is plainly speech; 24 dB below is not.

@@ -180,7 +180,7 @@ fn audio_alone_real_voices() {
     let mut sets = Vec::new();
     for (set, vowel, closure, closed) in [
         ("pdaa_powerlaw", 92.0, Some(88.0), 3.4),
-        ("commonvoice_ja", 72.1, Some(78.0), 14.5),
+        ("commonvoice_ja", 72.7, Some(78.0), 11.8),
         ("world_vaiueo", 98.0, None, 4.5),
     ] {
         let d = root.join(set);

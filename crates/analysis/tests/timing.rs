@@ -435,3 +435,95 @@ proptest! {
         }
     }
 }
+
+/// An acoustic track of `dur` s at `fps` whose loudness is `db(t)`.
+fn loudness(fps: f64, dur: f64, db: impl Fn(f64) -> f32) -> Track {
+    let n = (dur * fps).round() as usize;
+    let mut t = Track::zeros(fps, n, dur);
+    for (i, l) in t.loudness_db.iter_mut().enumerate() {
+        *l = db((i as f64 + 0.5) / fps);
+    }
+    t
+}
+
+fn run_with(a: &Alignment, acoustic: &Track, opts: &TimingOptions) -> Track {
+    let dur = a.segments.last().map_or(0.0, |s| s.end);
+    track_from_alignment(a, Some(acoustic), dur, opts).expect("track")
+}
+
+fn widest(row: &[f32]) -> f32 {
+    row[..5].iter().copied().fold(0.0, f32::max)
+}
+
+#[test]
+fn a_long_loud_consonant_keeps_the_mouth_open_and_nothing_else_changes() {
+    let fps = 100.0;
+    let opts = TimingOptions {
+        fps,
+        ..TimingOptions::default()
+    };
+    let off = TimingOptions {
+        long_consonant_open: 0.0,
+        ..opts.clone()
+    };
+    // /a r a/ with a 400 ms r, as a phone loop may read a loud stretch of speech.
+    let a = al(&[
+        ("silB", 0.2),
+        ("a", 0.12),
+        ("r", 0.4),
+        ("a", 0.12),
+        ("silE", 0.2),
+    ]);
+    let dur = 1.04;
+    let speech = |t: f64| {
+        if (0.2..0.84).contains(&t) {
+            -20.0
+        } else {
+            -80.0
+        }
+    };
+    let loud = loudness(fps, dur, speech);
+    let on = run_with(&a, &loud, &opts);
+    let without = run_with(&a, &loud, &off);
+    let middle = frames_in(&on, 0.47, 0.58);
+    assert!(!middle.is_empty());
+    for &n in &middle {
+        // Before: shut in the middle of the consonant; now open, on the vowel around it.
+        assert!(
+            widest(&without.weights[n]) < 0.25,
+            "{:?}",
+            without.weights[n]
+        );
+        assert!(widest(&on.weights[n]) >= 0.3, "{:?}", on.weights[n]);
+        assert!(on.weight(n, "a") >= 0.3, "{:?}", on.weights[n]);
+    }
+    // Quiet (40 dB under the speech): not voiced speech, the mouth stays as it was.
+    let quiet = loudness(fps, dur, |t| {
+        if (0.32..0.72).contains(&t) {
+            -60.0
+        } else {
+            speech(t)
+        }
+    });
+    assert_eq!(
+        run_with(&a, &quiet, &opts).weights,
+        run_with(&a, &quiet, &off).weights
+    );
+    // A consonant of ordinary length and a long closure: unchanged.
+    for long in [("k", 0.08), ("m", 0.33)] {
+        let b = al(&[("silB", 0.2), ("a", 0.12), long, ("a", 0.12), ("silE", 0.2)]);
+        let d = b.segments.last().map_or(0.0, |s| s.end);
+        let l = loudness(fps, d, |t| {
+            if (0.2..d - 0.2).contains(&t) {
+                -20.0
+            } else {
+                -80.0
+            }
+        });
+        assert_eq!(
+            run_with(&b, &l, &opts).weights,
+            run_with(&b, &l, &off).weights,
+            "{long:?}"
+        );
+    }
+}
