@@ -72,6 +72,48 @@ impl LevelTracker {
     }
 }
 
+/// The background's level: the recording's noise floor, for telling a steady hiss from speech.
+/// It follows every dip at once and rises slowly (minimum statistics: speech dips to the floor
+/// between syllables and in closures several times a second, so the floor stays on the noise
+/// under running speech). Causal, so streaming equals offline.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NoiseFloor {
+    floor: Option<f32>,
+    rise_per_frame: f32,
+}
+
+/// How fast the noise floor may rise (dB per second) when the input gets louder.
+pub const NOISE_RISE_DB_PER_S: f32 = 3.0;
+/// A frame this many dB over the noise floor is half speech, half noise ([`NoiseFloor::gate`]).
+pub const NOISE_GATE_DB: f32 = 6.0;
+
+impl NoiseFloor {
+    pub fn new(step_s: f64) -> Self {
+        Self {
+            floor: None,
+            rise_per_frame: NOISE_RISE_DB_PER_S * step_s as f32,
+        }
+    }
+
+    /// Updates with one frame's loudness and returns the floor (dB).
+    pub fn update(&mut self, loudness_db: f32) -> f32 {
+        let f = match self.floor {
+            None => loudness_db,
+            Some(prev) => loudness_db.min(prev + self.rise_per_frame),
+        };
+        self.floor = Some(f);
+        f
+    }
+
+    /// 0..1: how far `loudness_db` stands out of the noise floor `floor_db`; 0.5 at
+    /// [`NOISE_GATE_DB`] over it, 1 from about 12 dB over it. A steady hiss sits on its own
+    /// floor and gates to 0; digital silence has a floor of −120 dB and gates nothing.
+    pub fn gate(loudness_db: f32, floor_db: f32) -> f32 {
+        let v = sigmoid((loudness_db - floor_db - NOISE_GATE_DB) / 1.5);
+        if v.is_finite() { v } else { 0.0 }
+    }
+}
+
 fn sigmoid(x: f32) -> f32 {
     1.0 / (1.0 + (-x).exp())
 }

@@ -20,7 +20,7 @@
 use crate::acoustic::AcousticOptions;
 use crate::audio::StreamResampler;
 use crate::calibration::Calibration;
-use crate::closure::{LevelTracker, openness};
+use crate::closure::{LevelTracker, NoiseFloor, openness};
 use crate::features::{ANALYSIS_RATE, FeatureExtractor, WINDOW_S, window_len};
 use crate::frame::frame_count;
 use crate::vowel::VowelModel;
@@ -62,6 +62,7 @@ pub struct StreamAnalyzer {
     extractor: FeatureExtractor,
     model: VowelModel,
     level: LevelTracker,
+    noise: NoiseFloor,
     /// The calibrated vowels' lowest high-band share (dB).
     high_ref: f32,
     /// Analysed sub-frames not yet final (waiting for their right neighbour).
@@ -102,6 +103,7 @@ impl StreamAnalyzer {
             extractor: FeatureExtractor::with_split(cal.high_split_hz),
             model,
             level,
+            noise: NoiseFloor::new(sub_step),
             high_ref: cal.min_high_ratio_db(),
             window: VecDeque::new(),
             prev: None,
@@ -187,13 +189,16 @@ impl StreamAnalyzer {
             let f = self.extractor.features(&self.scratch);
             let scores = self.model.scores(&f.mfcc);
             let level = self.level.update(f.loudness_db);
-            let open = openness(
-                &self.opts.closure,
-                f.loudness_db,
-                level,
-                scores.nearest_d2,
-                f.high_ratio_db - self.high_ref,
-            );
+            let floor = self.noise.update(f.loudness_db);
+            // A frame that does not stand out of the background (a steady hiss) is no speech.
+            let open = NoiseFloor::gate(f.loudness_db, floor)
+                * openness(
+                    &self.opts.closure,
+                    f.loudness_db,
+                    level,
+                    scores.nearest_d2,
+                    f.high_ratio_db - self.high_ref,
+                );
             self.window.push_back(Sub {
                 posterior: scores.posterior,
                 open,
