@@ -85,7 +85,7 @@ pub struct NoiseFloor {
 /// How fast the noise floor may rise (dB per second) when the input gets louder.
 pub const NOISE_RISE_DB_PER_S: f32 = 3.0;
 /// A frame this many dB over the noise floor is half speech, half noise ([`NoiseFloor::gate`]).
-pub const NOISE_GATE_DB: f32 = 6.0;
+pub const NOISE_GATE_DB: f32 = 4.0;
 
 impl NoiseFloor {
     pub fn new(step_s: f64) -> Self {
@@ -106,10 +106,11 @@ impl NoiseFloor {
     }
 
     /// 0..1: how far `loudness_db` stands out of the noise floor `floor_db`; 0.5 at
-    /// [`NOISE_GATE_DB`] over it, 1 from about 12 dB over it. A steady hiss sits on its own
-    /// floor and gates to 0; digital silence has a floor of −120 dB and gates nothing.
+    /// [`NOISE_GATE_DB`] over it, above 0.99 from 9 dB over it. A steady hiss sits within a dB
+    /// or two of its own floor and gates to about 0.05; digital silence has a floor of −120 dB
+    /// and gates nothing.
     pub fn gate(loudness_db: f32, floor_db: f32) -> f32 {
-        let v = sigmoid((loudness_db - floor_db - NOISE_GATE_DB) / 1.5);
+        let v = sigmoid(loudness_db - floor_db - NOISE_GATE_DB);
         if v.is_finite() { v } else { 0.0 }
     }
 }
