@@ -38,6 +38,24 @@ fn step_until(h: &mut Harness<'_, ViewerApp>, what: &str, done: impl Fn(&ViewerA
     }
 }
 
+/// The sample line with the bundled face, whose face and mapping a take starts from.
+fn live_line() -> Fixture {
+    fixture(Line {
+        alignment: false,
+        face: true,
+    })
+}
+
+/// The one take kept in the config folder's `takes/`, read back.
+fn kept_take(fx: &Fixture) -> kuchipaku_analysis::audio::Audio {
+    let takes: Vec<PathBuf> = std::fs::read_dir(fx.dir.path().join("config/takes"))
+        .expect("the takes folder")
+        .map(|e| e.expect("entry").path())
+        .collect();
+    assert_eq!(takes.len(), 1, "{takes:?}");
+    kuchipaku_analysis::audio::read_audio(&takes[0]).expect("the take")
+}
+
 fn heard_blocks(app: &ViewerApp) -> usize {
     app.live.take().map_or(0, |t| t.samples.len() / BLOCK)
 }
@@ -97,10 +115,7 @@ impl Source for Gated {
 
 #[test]
 fn a_file_as_live_moves_the_face_grows_the_take_and_equals_the_offline_analysis() {
-    let fx = fixture(Line {
-        alignment: false,
-        face: true,
-    });
+    let fx = live_line();
     let mut h = harness(&fx);
     let gate = Gate::default();
     h.state_mut()
@@ -224,10 +239,7 @@ impl Source for Vanishing {
 
 #[test]
 fn an_input_that_fails_mid_take_is_a_message_and_the_take_so_far_is_kept() {
-    let fx = fixture(Line {
-        alignment: false,
-        face: true,
-    });
+    let fx = live_line();
     let mut h = harness(&fx);
     h.state_mut().start_live_from(
         "a device that goes away".into(),
@@ -264,10 +276,7 @@ fn an_input_that_fails_mid_take_is_a_message_and_the_take_so_far_is_kept() {
 
 #[test]
 fn a_saved_take_is_a_wav_and_a_project_that_open_again() {
-    let fx = fixture(Line {
-        alignment: false,
-        face: true,
-    });
+    let fx = live_line();
     let mut h = harness(&fx);
     h.state_mut().start_live_from(
         "spk1_s01.wav, fast".into(),
@@ -330,10 +339,7 @@ fn a_saved_take_is_a_wav_and_a_project_that_open_again() {
 
 #[test]
 fn no_input_device_is_a_message_and_the_line_stays_open() {
-    let fx = fixture(Line {
-        alignment: false,
-        face: true,
-    });
+    let fx = live_line();
     let mut h = harness(&fx);
     h.state_mut().start_live(LiveInput::Device {
         library: "libkuchipaku-no-such-library.so.2".into(),
@@ -354,10 +360,7 @@ fn no_input_device_is_a_message_and_the_line_stays_open() {
 
 #[test]
 fn the_live_toggle_records_the_chosen_input_until_it_is_pressed_again() {
-    let fx = fixture(Line {
-        alignment: false,
-        face: true,
-    });
+    let fx = live_line();
     let mut h = harness(&fx);
     h.state_mut().live.input = LiveInput::File(wav());
     h.get_by_label("Live").click();
@@ -375,10 +378,7 @@ fn the_live_toggle_records_the_chosen_input_until_it_is_pressed_again() {
 
 #[test]
 fn opening_another_line_mid_take_ends_the_take_and_keeps_it_in_the_takes_folder() {
-    let fx = fixture(Line {
-        alignment: false,
-        face: true,
-    });
+    let fx = live_line();
     let mut h = harness(&fx);
     let gate = Gate::default();
     h.state_mut()
@@ -397,21 +397,12 @@ fn opening_another_line_mid_take_ends_the_take_and_keeps_it_in_the_takes_folder(
         !is_error && msg.contains("the take (0.5 s) is kept as"),
         "{msg}"
     );
-    let takes: Vec<PathBuf> = std::fs::read_dir(fx.dir.path().join("config/takes"))
-        .expect("the takes folder")
-        .map(|e| e.expect("entry").path())
-        .collect();
-    assert_eq!(takes.len(), 1, "{takes:?}");
-    let kept = kuchipaku_analysis::audio::read_audio(&takes[0]).expect("the take");
-    assert_eq!(kept.samples.len(), 50 * BLOCK);
+    assert_eq!(kept_take(&fx).samples.len(), 50 * BLOCK);
 }
 
 #[test]
 fn closing_the_viewer_mid_take_keeps_the_take_in_the_takes_folder() {
-    let fx = fixture(Line {
-        alignment: false,
-        face: true,
-    });
+    let fx = live_line();
     let mut h = harness(&fx);
     let gate = Gate::default();
     h.state_mut()
@@ -421,23 +412,14 @@ fn closing_the_viewer_mid_take_keeps_the_take_in_the_takes_folder() {
     h.state_mut().on_exit();
     gate.allow(1000);
     assert!(!h.state().live.is_live());
-    let takes: Vec<PathBuf> = std::fs::read_dir(fx.dir.path().join("config/takes"))
-        .expect("the takes folder")
-        .map(|e| e.expect("entry").path())
-        .collect();
-    assert_eq!(takes.len(), 1, "{takes:?}");
-    let kept = kuchipaku_analysis::audio::read_audio(&takes[0]).expect("the take");
-    assert_eq!(kept.samples.len(), 30 * BLOCK);
+    assert_eq!(kept_take(&fx).samples.len(), 30 * BLOCK);
 }
 
 #[test]
 fn a_capture_device_records_a_take_through_alsa() {
     // ALSA's `null` device: a real capture stream (opening, the rate and channel request,
     // blocking reads) that hears silence, so no sound card is needed.
-    let fx = fixture(Line {
-        alignment: false,
-        face: true,
-    });
+    let fx = live_line();
     let mut h = harness(&fx);
     h.state_mut().start_live(LiveInput::Device {
         library: kuchipaku_audio::LIBRARY.into(),
