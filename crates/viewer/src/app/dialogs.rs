@@ -50,15 +50,7 @@ impl ViewerApp {
                     } else {
                         "Save project as"
                     });
-                    ui.add(egui::TextEdit::singleline(path).desired_width(480.0));
-                    ui.horizontal(|ui| {
-                        if ui.button("Save").clicked() {
-                            go = Some(PathBuf::from(path.trim()));
-                        }
-                        if ui.button("Cancel").clicked() {
-                            keep = false;
-                        }
-                    });
+                    go = path_field(ui, path, "Save", &mut keep);
                 });
                 if let Some(mut p) = go {
                     if !project::is_project_path(&p) {
@@ -75,15 +67,7 @@ impl ViewerApp {
                 modal(ctx, "export", |ui| {
                     ui.heading(kind.label());
                     ui.label(kind.help());
-                    ui.add(egui::TextEdit::singleline(path).desired_width(480.0));
-                    ui.horizontal(|ui| {
-                        if ui.button("Export").clicked() {
-                            go = Some(PathBuf::from(path.trim()));
-                        }
-                        if ui.button("Cancel").clicked() {
-                            keep = false;
-                        }
-                    });
+                    go = path_field(ui, path, "Export", &mut keep);
                 });
                 if let Some(p) = go {
                     keep = false;
@@ -249,4 +233,19 @@ pub(super) fn modal(ctx: &egui::Context, id: &str, content: impl FnOnce(&mut Ui)
         ui.set_max_width(560.0);
         content(ui);
     });
+}
+
+/// A path to type and `ok` / Cancel: the path when `ok` is pressed; Cancel clears `keep`.
+fn path_field(ui: &mut Ui, path: &mut String, ok: &str, keep: &mut bool) -> Option<PathBuf> {
+    ui.add(egui::TextEdit::singleline(path).desired_width(480.0));
+    let mut go = None;
+    ui.horizontal(|ui| {
+        if ui.button(ok).clicked() {
+            go = Some(PathBuf::from(path.trim()));
+        }
+        if ui.button("Cancel").clicked() {
+            *keep = false;
+        }
+    });
+    go
 }
