@@ -149,9 +149,17 @@ pub fn analyze_detailed(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Anal
     // The audio is read once, its DC offset removed and brought to a standard level, so that a
     // line recorded 40 dB quieter gives the same track: every threshold downstream is then relative to the speech.
     let mut audio = crate::audio::read_audio(audio_path)?;
-    // Julius's zero runs are found on the samples as read (only needed for an alignment file;
-    // the scan is cheap next to the analysis).
-    let runs = opts.alignment.as_ref().map(|_| zero_runs(&audio));
+    // An alignment file is read before the level change: Julius output needs the zero runs of
+    // the samples as read (only Julius output: other formats never pay for the scan).
+    let file_al = opts
+        .alignment
+        .as_ref()
+        .map(|p| read_alignment_file(p, opts))
+        .transpose()?;
+    let runs = match &file_al {
+        Some((_, true)) => Some(zero_runs(&audio)),
+        _ => None,
+    };
     if opts.normalise_level {
         recognize::normalise_level(&mut audio.samples);
     }
@@ -165,19 +173,19 @@ pub fn analyze_detailed(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Anal
     )?;
     let duration = acoustic.duration_s;
     let timing = timing_options(opts)?;
-    let al = match (&opts.alignment, &opts.transcript) {
-        (Some(path), _) => Some(alignment_file(
-            audio_path, path, duration, &timing, opts, runs,
+    let al = match (&opts.alignment, file_al, &opts.transcript) {
+        (Some(path), Some(file), _) => Some(alignment_file(
+            audio_path, path, file, duration, &timing, opts, runs,
         )?),
-        (None, Some(t)) => Some(model_phones(&audio, audio_path, Some(t), opts)?),
-        (None, None) if opts.phone_loop => {
+        (_, _, Some(t)) => Some(model_phones(&audio, audio_path, Some(t), opts)?),
+        (_, _, None) if opts.phone_loop => {
             let mut al = model_phones(&audio, audio_path, None, opts)?;
             if opts.calibration.is_some() {
                 fuse_calibrated_vowels(&mut al, &acoustic);
             }
             Some(al)
         }
-        (None, None) => None,
+        (_, _, None) => None,
     };
     let mut track = match &al {
         None => shift_track(&acoustic, opts.timing.shift_ms, opts.timing.lead_ms)?,
@@ -230,24 +238,32 @@ pub fn track_with_alignment(
 ) -> Result<Track> {
     let timing = timing_options(opts)?;
     let duration = acoustic.duration_s;
-    let al = alignment_file(audio_path, alignment, duration, &timing, opts, None)?;
+    let file = read_alignment_file(alignment, opts)?;
+    let al = alignment_file(audio_path, alignment, file, duration, &timing, opts, None)?;
     track_from_alignment(&al, Some(acoustic), duration, &timing)
 }
 
-/// Reads an alignment file and applies the Julius repairs and checks (see [`analyze`]);
-/// `runs` are the audio's zero runs ([`zero_runs`]), found here from `audio_path` when `None`
-/// and the file is Julius output.
+/// Reads an alignment file (reader by content): the alignment, and whether it is Julius output
+/// (whose zero-strip [`alignment_file`] repairs).
+fn read_alignment_file(path: &Path, opts: &AnalyzeOptions) -> Result<(Alignment, bool)> {
+    let al = read_alignment(path, opts.tier.as_deref())?;
+    let is_julius = al.format == Format::JuliusPalign
+        || al.format == Format::Lab && julius::looks_like_kit(&al);
+    Ok((al, is_julius))
+}
+
+/// Applies the Julius repairs and checks (see [`analyze`]) to an alignment read from `path`
+/// ([`read_alignment_file`]); `runs` are the audio's zero runs ([`zero_runs`]), found here from
+/// `audio_path` when `None` and the file is Julius output.
 fn alignment_file(
     audio_path: &Path,
     path: &Path,
+    (mut al, is_julius): (Alignment, bool),
     duration: f64,
     timing: &TimingOptions,
     opts: &AnalyzeOptions,
     runs: Option<(Vec<julius::ZeroRun>, bool)>,
 ) -> Result<Alignment> {
-    let mut al = read_alignment(path, opts.tier.as_deref())?;
-    let is_julius = al.format == Format::JuliusPalign
-        || al.format == Format::Lab && julius::looks_like_kit(&al);
     if is_julius {
         let (runs, exact) = match runs {
             Some(r) => r,
