@@ -381,15 +381,15 @@ pub fn track_from_alignment(
     let ci = track.shape_index(CLOSED).unwrap_or(5);
     let (closure, forced) = closure_weights(&visuals, opts, frames);
 
-    let gain = loudness_gain(acoustic, opts, frames);
+    // The speech level, once: what openness and "plainly speech" are measured against.
+    let reference = acoustic.and_then(|a| speech_level(&a.loudness_db));
+    let gain = loudness_gain(acoustic, reference, opts, frames);
     let acoustic_vowels = acoustic.map(|a| {
         VOWELS
             .iter()
             .map(|v| a.shape_index(v))
             .collect::<Vec<Option<usize>>>()
     });
-    // The speech level, once: what "plainly speech" is measured against.
-    let reference = acoustic.and_then(|a| speech_level(&a.loudness_db));
     let long_consonant_s = opts.long_consonant_ms / 1000.0;
     let margin = opts.centre_margin;
     let keep = 1.0 - f64::from(opts.vowel_floor);
@@ -627,11 +627,14 @@ fn speech_level(db: &[f32]) -> Option<f32> {
 
 /// Per-frame vowel openness from loudness: 1 at the speech level, `openness_floor` at
 /// `loudness_range_db` below it. Smoothed over 3 frames so one noisy frame does not flicker.
-fn loudness_gain(acoustic: Option<&Track>, opts: &TimingOptions, frames: usize) -> Vec<f32> {
-    let Some(a) = acoustic else {
-        return vec![1.0; frames];
-    };
-    let Some(reference) = speech_level(&a.loudness_db) else {
+/// `reference` is the track's speech level ([`speech_level`]).
+fn loudness_gain(
+    acoustic: Option<&Track>,
+    reference: Option<f32>,
+    opts: &TimingOptions,
+    frames: usize,
+) -> Vec<f32> {
+    let (Some(a), Some(reference)) = (acoustic, reference) else {
         return vec![1.0; frames];
     };
     let floor = opts.openness_floor;
