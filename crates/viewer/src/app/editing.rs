@@ -151,16 +151,17 @@ impl ViewerApp {
     /// Adds a ΔM offset curve (constant 0) for morph target `name` and makes it the active
     /// curve, so `I` and double-clicks key it.
     pub fn add_target_tweak(&mut self, name: &str) {
-        if self.doc.project.scene.target_tweaks.contains_key(name) {
+        self.add_curve(CurveId::Target(name.to_string()));
+    }
+
+    /// Adds the curve `id` (constant 0: an emotion's β or a target's ΔM) as one edit and makes
+    /// it the active curve; nothing when the scene has it already.
+    pub fn add_curve(&mut self, id: CurveId) {
+        if edit::curve(&self.doc.project.scene, &id).is_some() {
             return;
         }
         let before = self.doc.project.clone();
-        self.doc
-            .project
-            .scene
-            .target_tweaks
-            .insert(name.to_string(), kuchipaku_morph::Curve::constant(0.0));
-        let id = CurveId::Target(name.to_string());
+        edit::curve_mut(&mut self.doc.project.scene, &id);
         self.timeline.active = id.clone();
         self.commit(format!("Add {}", id.label()), before);
     }

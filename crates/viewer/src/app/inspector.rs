@@ -184,14 +184,7 @@ impl ViewerApp {
                     ui.menu_button("+ Add emotion curve", |ui| {
                         for e in available {
                             if ui.button(&e).clicked() {
-                                let before = self.doc.project.clone();
-                                self.doc
-                                    .project
-                                    .scene
-                                    .emotions
-                                    .insert(e.clone(), kuchipaku_morph::Curve::constant(0.0));
-                                self.timeline.active = CurveId::Emotion(e.clone());
-                                self.commit(format!("Add β {e}"), before);
+                                self.add_curve(CurveId::Emotion(e));
                             }
                         }
                     });
