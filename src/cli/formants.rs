@@ -1,8 +1,7 @@
 //! `kuchipaku formants`: a formant track at a fixed time step, as CSV.
 
 use super::CliError;
-use kuchipaku::analysis::audio::read_audio;
-use kuchipaku::analysis::formant::{FormantOptions, analyze_formants, write_formants_csv};
+use kuchipaku::analysis::formant::{FormantOptions, analyze_formants_file, write_formants_csv};
 use kuchipaku::output::write_atomic;
 use std::path::PathBuf;
 
@@ -46,8 +45,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         }
         opts.max_formant_hz = m;
     }
-    let audio = read_audio(&args.audio)?;
-    let frames = analyze_formants(&audio, &opts)?;
+    let frames = analyze_formants_file(&args.audio, &opts)?;
     write_atomic(&args.output, |w| write_formants_csv(&frames, w))
         .map_err(CliError::io(&args.output))
 }

@@ -96,11 +96,7 @@ fn collect(mut reader: AudioReader, name: &Path) -> Result<Audio> {
     // The header's length (never trusted beyond a cap: a corrupt one must not allocate GBs).
     let hint = reader.len_hint().unwrap_or(0).min(1 << 26) as usize;
     let mut samples = Vec::with_capacity(hint);
-    // Blocks small enough for the allocator to reuse one buffer (a fresh mapping per block
-    // was most of reading's page faults).
-    while let Some(block) = reader.next_block(1 << 13)? {
-        samples.extend_from_slice(&block);
-    }
+    while reader.read_into(1 << 13, &mut samples)? > 0 {}
     if samples.is_empty() {
         return Err(audio_err(name, "contains no audio samples"));
     }
@@ -271,22 +267,35 @@ impl AudioReader {
 
     /// Up to `max` mono samples; `None` at the end of the file. A block is never empty.
     pub fn next_block(&mut self, max: usize) -> Result<Option<Vec<f32>>> {
+        let mut block = Vec::new();
+        Ok((self.read_into(max, &mut block)? > 0).then_some(block))
+    }
+
+    /// Appends up to `max` mono samples to `out` (no block of its own to allocate and copy);
+    /// how many, 0 at the end of the file.
+    pub fn read_into(&mut self, max: usize, out: &mut Vec<f32>) -> Result<usize> {
         let max = max.max(1);
-        let block = match &mut self.inner {
-            Inner::Wav(w) => w.next_block(max, &self.path)?,
-            Inner::Other(d) => d.next_block(max, &self.path)?,
+        let from = out.len();
+        let read = match &mut self.inner {
+            Inner::Wav(w) => w.read_into(max, &self.path, out),
+            Inner::Other(d) => d.read_into(max, &self.path, out),
         };
-        if let Some(b) = &block {
-            if let Some(i) = b.iter().position(|s| !sane_sample(*s)) {
-                let t = (self.position + i as u64) as f64 / f64::from(self.sample_rate());
-                return Err(audio_err(
-                    &self.path,
-                    format!("sample at {t:.4} s is {}: {}", b[i], insane_why(b[i])),
-                ));
-            }
-            self.position += b.len() as u64;
+        // On an error, nothing of the block is kept.
+        let n = read.inspect_err(|_| out.truncate(from))?;
+        // Integer PCM is finite and within full scale by construction.
+        if self.int_bits().is_none()
+            && let Some(i) = out[from..].iter().position(|s| !sane_sample(*s))
+        {
+            let bad = out[from + i];
+            out.truncate(from);
+            let t = (self.position + i as u64) as f64 / f64::from(self.sample_rate());
+            return Err(audio_err(
+                &self.path,
+                format!("sample at {t:.4} s is {bad}: {}", insane_why(bad)),
+            ));
         }
-        Ok(block)
+        self.position += n as u64;
+        Ok(n)
     }
 }
 

@@ -20,22 +20,37 @@
 //! tables, scale 0.85–1.2) 5000 Hz is as accurate and a tenth cheaper.
 //!
 //! Speed (the `formants` command must be ≥ 20× Praat): the loudness and the silence gate come
-//! first, on the input signal, so silent frames skip everything else; the resampling is a short
-//! polyphase filter run only around the frames that pass the gate (`formant/polyphase.rs`); the
-//! roots come from Bairstow's method warm-started from the previous frame's quadratic factors
-//! ([`roots_warm`]); the tracker runs a beam-pruned Viterbi step.
+//! first, on the input signal, so silent frames skip everything else (`formant/gate.rs`); the
+//! resampling is a short polyphase filter run only around the frames that pass the gate
+//! (`formant/polyphase.rs`, driven by `formant/frames.rs`); the roots come from Bairstow's
+//! method warm-started from the previous frame's quadratic factors ([`roots_warm`]); the tracker
+//! runs a beam-pruned Viterbi step.
+//!
+//! Memory: the analysis reads its signal through a `Span` (`formant/span.rs`), the whole of it for
+//! audio in memory or a sliding stretch of it, so [`analyze_formants_file`] reads a file block
+//! by block, twice (the gate needs the loudest frame before any frame is analysed), holding a
+//! few frames of audio whatever the file's length: 300 s of 16 kHz speech take 11 MB where
+//! reading the file whole took 37 MB. Both give the same frames, bit for bit
+//! (`tests/formants_file.rs`).
 
+mod frames;
+mod gate;
 mod polyphase;
 mod qcp;
+mod span;
 
-use crate::audio::Audio;
-use crate::frame::{extract, frame_centre, frame_count, gaussian_window, pre_emphasize};
+use crate::audio::{Audio, AudioReader, audio_err};
+use crate::frame::{frame_centre, gaussian_window, pre_emphasize};
 use crate::lpc;
 use crate::roots::roots_warm;
 use crate::tracker::{Candidate, TrackerOptions, track};
 use crate::{Error, Result};
+use frames::{CeilingFrames, analysis_rate};
+use gate::{Gate, GateBuilder};
 use realfft::num_complex::Complex64;
+use span::{Span, Window};
 use std::io::{self, Write};
+use std::path::Path;
 
 /// Which LPC method estimates the all-pole model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -156,7 +171,7 @@ pub struct FormantFrame {
 /// Reusable LPC → candidates analyser for one sample rate and settings.
 pub(crate) struct CandidateAnalyser {
     fs: f64,
-    order: usize,
+    pub(super) order: usize,
     method: LpcMethod,
     /// The kept part of the window (see [`WINDOW_FLOOR`]).
     window: Vec<f64>,
@@ -231,13 +246,13 @@ impl CandidateAnalyser {
     }
 
     /// The samples a frame centred at 0 reads: `lo..hi`.
-    fn span(&self) -> (isize, isize) {
+    pub(super) fn span(&self) -> (isize, isize) {
         let lo = self.offset as isize - (self.full_len / 2) as isize - self.history as isize;
         (lo, lo + self.buf.len() as isize)
     }
 
     /// Candidates of the frame centred at sample `centre` of `x` (sorted by frequency).
-    pub fn candidates(&mut self, x: &[f32], centre: isize, out: &mut Vec<Candidate>) {
+    pub fn candidates(&mut self, x: Span, centre: isize, out: &mut Vec<Candidate>) {
         out.clear();
         let start =
             centre - (self.full_len / 2) as isize + self.offset as isize - self.history as isize;
@@ -248,12 +263,19 @@ impl CandidateAnalyser {
             };
             roots_warm(a, &mut self.quads)
         } else {
-            extract(x, start, &mut self.buf);
-            let prev = if start > 0 && ((start - 1) as usize) < x.len() {
-                f64::from(x[(start - 1) as usize])
-            } else {
-                0.0
-            };
+            match x.slice(start, self.buf.len()) {
+                Some(v) => {
+                    for (b, v) in self.buf.iter_mut().zip(v) {
+                        *b = f64::from(*v);
+                    }
+                }
+                None => {
+                    for (k, b) in self.buf.iter_mut().enumerate() {
+                        *b = f64::from(x.at(start + k as isize));
+                    }
+                }
+            }
+            let prev = f64::from(x.at(start - 1));
             pre_emphasize(&mut self.buf, prev, self.pre_emph_hz, self.fs);
             let Some(model) = self.windowed_lpc() else {
                 return;
@@ -309,128 +331,6 @@ pub(crate) fn poles_to_candidates(
     out.sort_unstable_by(|p, q| p.f.total_cmp(&q.f));
 }
 
-/// RMS levels in dB of `len` samples centred at each of `centres`.
-pub(crate) fn loudness_db(x: &[f32], centres: impl Iterator<Item = isize>, len: usize) -> Vec<f32> {
-    centres
-        .map(|c| {
-            let start = (c - (len / 2) as isize).clamp(0, x.len() as isize) as usize;
-            let end = (c + (len - len / 2) as isize).clamp(0, x.len() as isize) as usize;
-            if end <= start {
-                return -120.0;
-            }
-            // Eight partial sums in f32 (fine for a level in dB), so it vectorises.
-            let mut acc = [0.0f32; 8];
-            let chunks = x[start..end].chunks_exact(8);
-            let tail: f32 = chunks.remainder().iter().map(|v| v * v).sum();
-            for ch in chunks {
-                for l in 0..8 {
-                    acc[l] += ch[l] * ch[l];
-                }
-            }
-            let ms = f64::from(acc.iter().sum::<f32>() + tail) / len as f64;
-            (10.0 * ms.max(1e-12).log10()).max(-120.0) as f32
-        })
-        .collect()
-}
-
-/// What the analysis at every ceiling shares: each frame's loudness (on the input signal: it
-/// does not need the resampled one, so the gate comes first and silent frames cost nothing but
-/// their loudness), the loudest frame, and the signal's mean.
-struct Gate {
-    loudness_db: Vec<f32>,
-    max_db: f32,
-    dc: f32,
-}
-
-impl Gate {
-    fn new(audio: &Audio, opts: &FormantOptions) -> Self {
-        let fs_in = f64::from(audio.sample_rate);
-        let n = frame_count(audio.duration_s(), opts.step_s);
-        let eff_in = ((opts.window_s * fs_in).round() as usize).max(1);
-        let loudness_db = loudness_db(
-            &audio.samples,
-            (0..n).map(|i| (frame_centre(i, opts.step_s) * fs_in).round() as isize),
-            eff_in,
-        );
-        let max_db = loudness_db.iter().copied().fold(-120.0f32, f32::max);
-        let dc = if opts.method == LpcMethod::QuasiClosedPhase {
-            mean(&audio.samples)
-        } else {
-            0.0
-        };
-        Self {
-            loudness_db,
-            max_db,
-            dc,
-        }
-    }
-}
-
-/// Formant candidates of every frame at one ceiling.
-fn raw_frames(
-    audio: &Audio,
-    opts: &FormantOptions,
-    gate: &Gate,
-    ceiling: f64,
-) -> Result<Vec<Vec<Candidate>>> {
-    let fs_out = (2.0 * ceiling).round() as u32;
-    let fs = f64::from(fs_out);
-    let n = gate.loudness_db.len();
-    let (loud, max) = (&gate.loudness_db, gate.max_db);
-    let mut an = CandidateAnalyser::new(fs, opts).with_dc(gate.dc);
-    let centre = |i: usize| (frame_centre(i, opts.step_s) * fs).round() as isize;
-    let poly = if opts.fast_resample && audio.sample_rate != fs_out {
-        polyphase::Polyphase::new(audio.sample_rate, fs_out, audio.samples.len())
-    } else {
-        None
-    };
-    let mut candidates = Vec::with_capacity(n);
-    if let Some(poly) = poly {
-        let mut x = polyphase::LazyResampled::new(poly, &audio.samples);
-        let (lo, hi) = an.span();
-        for (i, &l) in loud.iter().enumerate() {
-            let mut cands = Vec::new();
-            if !silent(l, max, opts.silence_db) {
-                let c = centre(i);
-                x.ensure(c + lo - 1, c + hi + 1);
-                an.candidates(&x.samples, c, &mut cands);
-            }
-            candidates.push(cands);
-        }
-    } else {
-        let x = audio.resampled(fs_out)?;
-        for (i, &l) in loud.iter().enumerate() {
-            let mut cands = Vec::new();
-            if !silent(l, max, opts.silence_db) {
-                an.candidates(&x.samples, centre(i), &mut cands);
-            }
-            candidates.push(cands);
-        }
-    }
-    Ok(candidates)
-}
-
-/// Mean of a signal (eight partial sums in `f64`).
-fn mean(x: &[f32]) -> f32 {
-    if x.is_empty() {
-        return 0.0;
-    }
-    let mut acc = [0.0f64; 8];
-    let chunks = x.chunks_exact(8);
-    let tail: f64 = chunks.remainder().iter().map(|v| f64::from(*v)).sum();
-    for ch in chunks {
-        for l in 0..8 {
-            acc[l] += f64::from(ch[l]);
-        }
-    }
-    ((acc.iter().sum::<f64>() + tail) / x.len() as f64) as f32
-}
-
-/// Whether a frame of loudness `l` is silence in a file whose loudest frame is `max` (dB).
-fn silent(l: f32, max: f32, silence_db: f32) -> bool {
-    l < max - silence_db || l <= -100.0
-}
-
 /// How unsteady and wide the tracks are at one ceiling (lower is better), over `frames`.
 fn path_stress(tracks: &[[Option<Candidate>; 3]], voiced: &[bool]) -> f64 {
     let mut sum = 0.0;
@@ -470,32 +370,127 @@ pub fn analyze_formants_ceiling(
     opts: &FormantOptions,
 ) -> Result<(Vec<FormantFrame>, f64)> {
     opts.validate()?;
-    let ceilings: Vec<f64> = if opts.auto_ceiling {
-        [0.82, 0.91, 1.0, 1.09, 1.18]
-            .iter()
-            .map(|k| (opts.max_formant_hz * k / 250.0).round() * 250.0)
-            .collect()
-    } else {
-        vec![opts.max_formant_hz]
+    let x = Span::whole(&audio.samples);
+    let mut gate = GateBuilder::new(audio.sample_rate, opts);
+    gate.advance(x, true);
+    let gate = gate.finish();
+    let mut runs = Vec::new();
+    for c in ceilings(opts) {
+        let run = match CeilingFrames::new(audio.sample_rate, x.len, opts, &gate, c) {
+            Some(mut run) => {
+                run.advance(x, &gate, true);
+                run
+            }
+            None => {
+                let y = audio.resampled(analysis_rate(c))?;
+                let mut run = CeilingFrames::over_resampled(y.samples.len(), opts, &gate, c);
+                run.advance(Span::whole(&y.samples), &gate, true);
+                run
+            }
+        };
+        runs.push(run);
+    }
+    Ok(best_ceiling(runs, &gate, opts))
+}
+
+/// [`analyze_formants`] of an audio file, read block by block: once for the gate, once for
+/// the analysis, so memory stays a few frames of audio (plus the frames' results) whatever the
+/// file's length. The frames are those of [`read_audio`](crate::audio::read_audio) and
+/// [`analyze_formants`], bit for bit. (Rates the polyphase filter does not take are read whole
+/// and resampled at once, as [`analyze_formants`] does.)
+pub fn analyze_formants_file(path: &Path, opts: &FormantOptions) -> Result<Vec<FormantFrame>> {
+    opts.validate()?;
+    let mut reader = AudioReader::open(path)?;
+    let rate = reader.sample_rate();
+    let mut gate = GateBuilder::new(rate, opts);
+    let mut x = Window::default();
+    while x.append_with(|buf| reader.read_into(BLOCK, buf))? > 0 {
+        gate.advance(x.span(x.end()), false);
+        x.forget_before(gate.needs_from());
+    }
+    let len = x.end();
+    if len == 0 {
+        return Err(audio_err(path, "contains no audio samples"));
+    }
+    gate.advance(x.span(len), true);
+    let gate = gate.finish();
+    let runs: Option<Vec<_>> = ceilings(opts)
+        .map(|c| CeilingFrames::new(rate, len, opts, &gate, c))
+        .collect();
+    let Some(mut runs) = runs else {
+        return analyze_formants(&crate::audio::read_audio(path)?, opts);
     };
-    let gate = Gate::new(audio, opts);
+    let mut reader = AudioReader::open(path)?;
+    let mut x = Window::default();
+    while x.append_with(|buf| reader.read_into(BLOCK, buf))? > 0 {
+        if x.end() > len {
+            break;
+        }
+        for run in &mut runs {
+            run.advance(x.span(len), &gate, false);
+        }
+        x.forget_before(
+            runs.iter()
+                .map(CeilingFrames::needs_from)
+                .min()
+                .unwrap_or(0),
+        );
+    }
+    if x.end() != len {
+        return Err(audio_err(
+            path,
+            "changed while it was being read (its length differs between two reads)",
+        ));
+    }
+    for run in &mut runs {
+        run.advance(x.span(len), &gate, true);
+    }
+    Ok(best_ceiling(runs, &gate, opts).0)
+}
+
+/// Samples per block read from a file.
+const BLOCK: usize = 1 << 13;
+
+/// The ceilings tried: the one set, or `max_formant_hz·{0.82 … 1.18}` with `auto_ceiling`.
+fn ceilings(opts: &FormantOptions) -> impl Iterator<Item = f64> + use<> {
+    let (max, auto) = (opts.max_formant_hz, opts.auto_ceiling);
+    let ks: &[f64] = if auto {
+        &[0.82, 0.91, 1.0, 1.09, 1.18]
+    } else {
+        &[1.0]
+    };
+    ks.iter().map(move |k| {
+        if auto {
+            (max * k / 250.0).round() * 250.0
+        } else {
+            max
+        }
+    })
+}
+
+/// Tracks each ceiling's candidates and keeps the steadiest tracks: the frames and the ceiling.
+fn best_ceiling(
+    runs: Vec<CeilingFrames>,
+    gate: &Gate,
+    opts: &FormantOptions,
+) -> (Vec<FormantFrame>, f64) {
+    let several = runs.len() > 1;
     let mut best: Option<Best> = None;
-    for &c in &ceilings {
-        let candidates = raw_frames(audio, opts, &gate, c)?;
-        let tracks = track(&candidates, &opts.tracker);
-        let voiced: Vec<bool> = candidates.iter().map(|c| !c.is_empty()).collect();
-        let stress = if ceilings.len() > 1 {
+    for run in runs {
+        let tracks = track(&run.candidates, &opts.tracker);
+        let voiced: Vec<bool> = run.candidates.iter().map(|c| !c.is_empty()).collect();
+        let stress = if several {
             path_stress(&tracks, &voiced)
         } else {
             0.0
         };
-        log::debug!("ceiling {c} Hz: stress {stress:.4}");
+        log::debug!("ceiling {} Hz: stress {stress:.4}", run.ceiling);
         if best.as_ref().is_none_or(|b| stress < b.0) {
-            best = Some((stress, tracks, c));
+            best = Some((stress, tracks, run.ceiling));
         }
     }
     let Some((_, tracks, ceiling)) = best else {
-        return Ok((Vec::new(), opts.max_formant_hz));
+        return (Vec::new(), opts.max_formant_hz);
     };
     let frames = tracks
         .iter()
@@ -507,7 +502,7 @@ pub fn analyze_formants_ceiling(
             loudness_db: gate.loudness_db[i],
         })
         .collect();
-    Ok((frames, ceiling))
+    (frames, ceiling)
 }
 
 /// Writes `time,f1,f2,f3,b1,b2,b3,loudness_db`, empty cells where there is no estimate.
@@ -515,28 +510,27 @@ pub fn write_formants_csv<W: Write>(frames: &[FormantFrame], mut w: W) -> io::Re
     writeln!(w, "time,f1,f2,f3,b1,b2,b3,loudness_db")?;
     // One line at a time into a buffer, with the fixed-point formatter below: float
     // formatting was a third of the `formants` command's time.
-    let mut line = String::with_capacity(80);
+    let mut line = Vec::with_capacity(80);
     for fr in frames {
         line.clear();
         push_fixed(&mut line, fr.time, 6);
         for v in fr.f.iter().chain(fr.b.iter()) {
-            line.push(',');
+            line.push(b',');
             if let Some(x) = v {
                 push_fixed(&mut line, f64::from(*x), 1);
             }
         }
-        line.push(',');
+        line.push(b',');
         push_fixed(&mut line, f64::from(fr.loudness_db), 2);
-        line.push('\n');
-        w.write_all(line.as_bytes())?;
+        line.push(b'\n');
+        w.write_all(&line)?;
     }
     Ok(())
 }
 
 /// Appends `x` with `decimals` digits after the point, rounded half to even like `{:.N}`
 /// (exactly so for `f32` values at 1 or 2 decimals: `x·10ⁿ` is exact in `f64`).
-fn push_fixed(out: &mut String, x: f64, decimals: u32) {
-    use std::fmt::Write as _;
+fn push_fixed(out: &mut Vec<u8>, x: f64, decimals: u32) {
     let scale = 10u64.pow(decimals);
     let v = (x * scale as f64).round_ties_even();
     if !v.is_finite() || v.abs() >= 9.0e15 {
@@ -544,7 +538,7 @@ fn push_fixed(out: &mut String, x: f64, decimals: u32) {
         return;
     }
     if x.is_sign_negative() {
-        out.push('-');
+        out.push(b'-');
     }
     // Digits by hand: `write!` with `Display for u64` was a quarter of the CSV's time.
     let mut v = v.abs() as u64;
@@ -561,7 +555,7 @@ fn push_fixed(out: &mut String, x: f64, decimals: u32) {
         v /= 10;
         written += 1;
     }
-    out.extend(digits[k..].iter().map(|&b| char::from(b)));
+    out.extend_from_slice(&digits[k..]);
 }
 
 #[cfg(test)]
@@ -586,10 +580,14 @@ mod tests {
             .flat_map(|&v| [(v, 0), (v, 1), (v, 2)])
             .chain(times.map(|t| (t, 6)));
         for (v, decimals) in cases {
-            let mut out = String::new();
+            let mut out = Vec::new();
             push_fixed(&mut out, v, decimals);
             let want = format!("{v:.prec$}", prec = decimals as usize);
-            assert_eq!(out, want, "{v} at {decimals} decimals");
+            assert_eq!(
+                String::from_utf8(out).as_deref(),
+                Ok(want.as_str()),
+                "{v} at {decimals}"
+            );
         }
     }
 }

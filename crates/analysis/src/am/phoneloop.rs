@@ -5,7 +5,7 @@
 //! by a consonant); vowels, `N` and pauses by anything; `silB` opens and `silE` closes the
 //! utterance, `sp` is a pause inside it. Every phone entered pays an insertion penalty, which
 //! keeps the decoder from splitting vowels into runs of short phones. The result is an ordinary
-//! [`Alignment`] that the timing model turns into mouth shapes, as it does a real aligner's.
+//! [`Alignment`](crate::align::Alignment) that the timing model turns into mouth shapes, as it does a real aligner's.
 
 use super::aligner::{AlignedPhone, DEFAULT_OFFSET_MS, PhoneAlignment, boundary_time};
 use super::decode::{Network, Node, SearchOptions, viterbi};

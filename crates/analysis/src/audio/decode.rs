@@ -108,18 +108,22 @@ impl Decoded {
         })
     }
 
-    pub(super) fn next_block(&mut self, max: usize, path: &Path) -> Result<Option<Vec<f32>>> {
+    /// Appends up to `max` mono samples to `out`; how many (0 at the end).
+    pub(super) fn read_into(
+        &mut self,
+        max: usize,
+        path: &Path,
+        out: &mut Vec<f32>,
+    ) -> Result<usize> {
         while self.pending.len() < max && !self.done {
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.decode_packet(path)))
                 .unwrap_or_else(|_| {
                     Err(audio_err(path, "malformed audio data (decoder gave up)"))
                 })?;
         }
-        if self.pending.is_empty() {
-            return Ok(None);
-        }
         let n = max.min(self.pending.len());
-        Ok(Some(self.pending.drain(..n).collect()))
+        out.extend(self.pending.drain(..n));
+        Ok(n)
     }
 
     fn decode_packet(&mut self, path: &Path) -> Result<()> {

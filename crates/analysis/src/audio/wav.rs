@@ -115,10 +115,23 @@ impl WavBlocks {
         all / u64::from(self.channels.max(1))
     }
 
-    pub(super) fn next_block(&mut self, max: usize, path: &Path) -> Result<Option<Vec<f32>>> {
+    /// Appends up to `max` mono samples to `out`; how many (0 at the end).
+    pub(super) fn read_into(
+        &mut self,
+        max: usize,
+        path: &Path,
+        out: &mut Vec<f32>,
+    ) -> Result<usize> {
         let ch = usize::from(self.channels);
         let want = max.saturating_mul(ch);
         self.scratch.clear();
+        let before = out.len();
+        // Mono samples go straight to `out`; interleaved ones through `scratch` to the downmix.
+        let samples = if ch == 1 {
+            &mut *out
+        } else {
+            &mut self.scratch
+        };
         match &mut self.reader {
             Reader::Packed {
                 data,
@@ -133,16 +146,16 @@ impl WavBlocks {
                 *left -= n as u64;
                 let scale = self.scale;
                 match layout {
-                    Packed::I16 => self.scratch.extend(
+                    Packed::I16 => samples.extend(
                         bytes
                             .chunks_exact(2)
                             .map(|b| f32::from(i16::from_le_bytes([b[0], b[1]])) * scale),
                     ),
-                    Packed::I24 => self.scratch.extend(bytes.chunks_exact(3).map(|b| {
+                    Packed::I24 => samples.extend(bytes.chunks_exact(3).map(|b| {
                         // Sign-extend through the top byte of an i32.
                         (i32::from_le_bytes([0, b[0], b[1], b[2]]) >> 8) as f32 * scale
                     })),
-                    Packed::F32 => self.scratch.extend(
+                    Packed::F32 => samples.extend(
                         bytes
                             .chunks_exact(4)
                             .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])),
@@ -151,28 +164,21 @@ impl WavBlocks {
             }
             Reader::Hound(reader) if self.float => {
                 for s in reader.samples::<f32>().take(want) {
-                    self.scratch.push(s.map_err(|e| truncated(&e, path))?);
+                    samples.push(s.map_err(|e| truncated(&e, path))?);
                 }
             }
             Reader::Hound(reader) => {
                 let scale = self.scale;
                 for s in reader.samples::<i32>().take(want) {
-                    self.scratch
-                        .push(s.map_err(|e| truncated(&e, path))? as f32 * scale);
+                    samples.push(s.map_err(|e| truncated(&e, path))? as f32 * scale);
                 }
             }
         }
-        if self.scratch.is_empty() {
-            return Ok(None);
+        if ch > 1 {
+            // A partial last frame (fewer samples than channels) is dropped by chunks_exact.
+            downmix_into(&self.scratch, ch, out);
         }
-        // A partial last frame (fewer samples than channels) is dropped by chunks_exact.
-        let mut out = Vec::with_capacity(self.scratch.len() / ch + 1);
-        downmix_into(&self.scratch, ch, &mut out);
-        if out.is_empty() {
-            Ok(None)
-        } else {
-            Ok(Some(out))
-        }
+        Ok(out.len() - before)
     }
 }
 

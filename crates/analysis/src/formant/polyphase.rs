@@ -8,6 +8,8 @@
 //! the synthetic-vowel errors are no worse than with the FFT resampler (measured).
 //! Output sample `k` sits at time `k / rate_out`, like the input's sample `k` at `k / rate_in`.
 
+use super::span::Span;
+
 /// Input taps per output sample at most (longer filters: the general resampler is cheaper).
 const MAX_TAPS: usize = 160;
 /// Largest interpolation factor (number of filter phases) kept in the table.
@@ -115,27 +117,42 @@ impl Polyphase {
         self.len_out
     }
 
+    /// The first input sample output `k` reads (0 where its taps start before the signal).
+    pub fn input_start(&self, k: usize) -> usize {
+        ((k * self.down / self.up) as isize + self.offset).max(0) as usize
+    }
+
+    /// One past the last input sample outputs `..k` read.
+    pub fn input_end(&self, k: usize) -> usize {
+        match k {
+            0 => 0,
+            k => ((k - 1) * self.down / self.up) as isize + self.offset + self.taps as isize,
+        }
+        .max(0) as usize
+    }
+
     /// Writes output samples `from..from + out.len()` of input `x`.
-    pub fn fill(&self, x: &[f32], from: usize, out: &mut [f32]) {
+    pub fn fill(&self, x: Span, from: usize, out: &mut [f32]) {
+        let n = self.taps;
         let pos = from * self.down;
         let (mut i0, mut p) = (pos / self.up, pos % self.up);
         let (step_i, step_p) = (self.down / self.up, self.down % self.up);
+        // Taps within `lo..hi` read the held samples directly.
+        let (lo, hi) = (
+            x.base as isize,
+            (x.base + x.samples.len()).min(x.len) as isize,
+        );
+        let taps = n as isize;
         for o in out.iter_mut() {
-            let h = &self.coefs[p * self.taps..(p + 1) * self.taps];
+            let h = &self.coefs[p * n..(p + 1) * n];
             let start = i0 as isize + self.offset;
-            *o = if start >= 0 && start as usize + self.taps <= x.len() {
-                dot32(h, &x[start as usize..start as usize + self.taps])
+            *o = if start >= lo && start + taps <= hi {
+                let k = (start - lo) as usize;
+                dot32(h, &x.samples[k..k + n])
             } else {
                 h.iter()
                     .enumerate()
-                    .map(|(j, c)| {
-                        let i = start + j as isize;
-                        if i >= 0 && (i as usize) < x.len() {
-                            c * x[i as usize]
-                        } else {
-                            0.0
-                        }
-                    })
+                    .map(|(j, c)| c * x.at(start + j as isize))
                     .sum()
             };
             i0 += step_i;
@@ -166,41 +183,10 @@ fn dot32(a: &[f32], b: &[f32]) -> f32 {
     acc.iter().sum::<f32>() + tail
 }
 
-/// The resampled signal, computed span by span as frames ask for it (frames come in order).
-pub(crate) struct LazyResampled<'a> {
-    rs: Polyphase,
-    x: &'a [f32],
-    pub samples: Vec<f32>,
-    done: usize,
-}
-
-impl<'a> LazyResampled<'a> {
-    pub fn new(rs: Polyphase, x: &'a [f32]) -> Self {
-        let n = rs.len_out();
-        Self {
-            rs,
-            x,
-            samples: vec![0.0; n],
-            done: 0,
-        }
-    }
-
-    /// Makes sure output samples `start..end` (clamped to the signal) are computed. Samples
-    /// before the last computed one are assumed done (requests come in increasing order).
-    pub fn ensure(&mut self, start: isize, end: isize) {
-        let n = self.samples.len();
-        let s = (start.max(0) as usize).max(self.done).min(n);
-        let e = (end.max(0) as usize).min(n);
-        if e > s {
-            self.rs.fill(self.x, s, &mut self.samples[s..e]);
-            self.done = e;
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::formant::span::Window;
 
     fn tone(hz: f64, rate: f64, n: usize) -> Vec<f32> {
         (0..n)
@@ -208,14 +194,27 @@ mod tests {
             .collect()
     }
 
+    /// Resampled in two spans, as the frames ask for it, from input arriving in blocks.
     fn resample(x: &[f32], from: u32, to: u32) -> Vec<f32> {
         let rs = Polyphase::new(from, to, x.len()).expect("supported");
-        let mut lazy = LazyResampled::new(rs, x);
-        let n = lazy.samples.len() as isize;
-        // In two spans, as the frames ask for it.
-        lazy.ensure(0, n / 3);
-        lazy.ensure(n / 3 - 10, n);
-        lazy.samples
+        let n = rs.len_out();
+        let mut input = Window::default();
+        let mut y = vec![0.0; n];
+        let mut done = 0;
+        for block in x.chunks(1000) {
+            input.push(block);
+            let mut e = done;
+            while e < n && rs.input_end(e + 1).min(x.len()) <= input.end() {
+                e += 1;
+            }
+            // Two spans: up to a third, then the rest.
+            let e = if done < n / 3 { e.min(n / 3) } else { e };
+            rs.fill(input.span(x.len()), done, &mut y[done..e]);
+            done = e;
+            input.forget_before(rs.input_start(done));
+        }
+        rs.fill(input.span(x.len()), done, &mut y[done..]);
+        y
     }
 
     #[test]

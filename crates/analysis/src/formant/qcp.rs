@@ -25,6 +25,7 @@
 //! (0.6 / 0.9 and 0.3 / 0.4 on two held-out sets made the same way with other seeds). Real
 //! voices have less clean closed phases; on them it degrades towards ordinary LPC, not below.
 
+use super::span::Span;
 use crate::lpc::{Lpc, autocorrelation_lpc};
 
 /// Highest LPC order the method takes (2 × the 15 formants options allow).
@@ -105,7 +106,7 @@ impl Qcp {
     /// sample `start` with `order` samples of history, then the `n` analysed samples;
     /// `alpha` is the pre-emphasis coefficient, `dc` taken out of every sample first. `None`
     /// when even ordinary LPC fails (silence).
-    pub fn lpc(&mut self, x: &[f32], start: isize, alpha: f64, dc: f32) -> Option<&[f64]> {
+    pub fn lpc(&mut self, x: Span, start: isize, alpha: f64, dc: f32) -> Option<&[f64]> {
         let (p, n) = (self.order, self.n);
         if p > MAX_ORDER {
             return None;
@@ -153,20 +154,34 @@ impl Qcp {
     }
 
     /// Appends the pre-emphasised samples (less `dc`) up to absolute `end` (zeros outside `x`).
-    fn extend_signal(&mut self, x: &[f32], end: isize, alpha: f64, dc: f32) {
+    fn extend_signal(&mut self, x: Span, end: isize, alpha: f64, dc: f32) {
         let from = self.origin + self.y.len() as isize;
         let at = |t: isize| {
-            if t >= 0 && (t as usize) < x.len() {
-                f64::from(x[t as usize] - dc)
+            if t >= 0 && (t as usize) < x.len {
+                f64::from(x.at(t) - dc)
             } else {
                 0.0
             }
         };
         let mut last = at(from - 1);
-        for t in from..end {
-            let v = at(t);
-            self.y.push(v - alpha * last);
-            last = v;
+        let n = (end - from).max(0) as usize;
+        self.y.reserve(n);
+        match x.slice(from, n) {
+            // Every sample in the signal and held: no test per sample.
+            Some(held) => {
+                for &v in held {
+                    let v = f64::from(v - dc);
+                    self.y.push(v - alpha * last);
+                    last = v;
+                }
+            }
+            None => {
+                for t in from..end {
+                    let v = at(t);
+                    self.y.push(v - alpha * last);
+                    last = v;
+                }
+            }
         }
     }
 
@@ -561,7 +576,9 @@ mod tests {
         let mut last = None;
         let mut start = 0;
         while start + n + p <= y.len() {
-            last = q.lpc(&x, start as isize, 0.0, 0.0).map(<[f64]>::to_vec);
+            last = q
+                .lpc(Span::whole(&x), start as isize, 0.0, 0.0)
+                .map(<[f64]>::to_vec);
             start += 100;
         }
         last
@@ -632,12 +649,12 @@ mod tests {
         // Digital silence has none, and a gap starts a new stretch.
         let mut q = Qcp::new(FS, 250, 8);
         let mut x = vec![0.0f32; 10_258];
-        assert!(q.lpc(&x, 0, 0.97, 0.0).is_none());
+        assert!(q.lpc(Span::whole(&x), 0, 0.97, 0.0).is_none());
         let v = voice(200.0, &[(700.0, 80.0), (1200.0, 90.0)], 258, 1.0);
         for (d, s) in x[10_000..].iter_mut().zip(&v) {
             *d = *s as f32;
         }
-        assert!(q.lpc(&x, 10_000, 0.97, 0.0).is_some());
+        assert!(q.lpc(Span::whole(&x), 10_000, 0.97, 0.0).is_some());
         assert_eq!(q.origin, 10_000);
     }
 }
