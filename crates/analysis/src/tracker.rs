@@ -48,6 +48,55 @@ const MISSING: u8 = u8::MAX;
 /// 35 states; with five, 56 states changed 7 of 18 000 cells of the bench speech).
 const MAX_CANDS: usize = 4;
 
+/// The states of a frame with `k` candidates (`k ≤ MAX_CANDS`), and what the search needs of
+/// each, worked out once rather than per frame.
+struct Table {
+    states: Vec<[u8; 3]>,
+    /// Per state, each track's index into a transition row: the candidate, or `k` for missing.
+    idx: Vec<[usize; 3]>,
+    /// Per state, the candidates left out below its highest assigned one (bit `i`: candidate
+    /// `i`), which cost `skip_cost`.
+    skipped: Vec<u8>,
+    /// `same[k']`: per state, the index of the same assignment among the states of a frame
+    /// with `k'` candidates, or `NONE`.
+    same: Vec<Vec<u8>>,
+}
+
+impl Table {
+    fn all() -> Vec<Table> {
+        let states: Vec<Vec<[u8; 3]>> = (0..=MAX_CANDS).map(states_for).collect();
+        states
+            .iter()
+            .enumerate()
+            .map(|(k, sts)| Table {
+                idx: sts
+                    .iter()
+                    .map(|st| st.map(|s| if s == MISSING { k } else { usize::from(s) }))
+                    .collect(),
+                skipped: sts
+                    .iter()
+                    .map(|st| {
+                        let top = st.iter().filter(|&&s| s != MISSING).max().copied();
+                        let below = top.map_or(0, |t| (1u8 << t) - 1);
+                        st.iter()
+                            .filter(|&&s| s != MISSING)
+                            .fold(below, |m, &s| m & !(1u8 << s))
+                    })
+                    .collect(),
+                same: states
+                    .iter()
+                    .map(|other| {
+                        sts.iter()
+                            .map(|st| other.iter().position(|o| o == st).map_or(NONE, |i| i as u8))
+                            .collect()
+                    })
+                    .collect(),
+                states: sts.clone(),
+            })
+            .collect()
+    }
+}
+
 /// Tracks F1–F3 over frames of candidates (each sorted by frequency). Returns, per frame, the
 /// chosen candidate for each track or `None`.
 pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Candidate>; 3]> {
@@ -55,25 +104,14 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
     if n == 0 {
         return Vec::new();
     }
-    let tables: Vec<Vec<[u8; 3]>> = (0..=MAX_CANDS).map(states_for).collect();
-    let states = |t: usize| &tables[frames[t].len().min(MAX_CANDS)];
-    // lookup[k][code(state)]: the index of a state in table k, or NONE.
-    let lookup: Vec<[u8; 216]> = tables
-        .iter()
-        .map(|tab| {
-            let mut l = [NONE; 216];
-            for (i, st) in tab.iter().enumerate() {
-                l[code(st)] = i as u8;
-            }
-            l
-        })
-        .collect();
+    let tables = Table::all();
+    let table = |t: usize| &tables[frames[t].len().min(MAX_CANDS)];
     // Back pointers of all frames in one buffer (at most 26 states per frame fit a u8).
     let mut offsets = Vec::with_capacity(n + 1);
     let mut back: Vec<u8> = Vec::with_capacity(n * 8);
     let mut cost: Vec<f64> = Vec::new();
     let mut local: Vec<f64> = Vec::new();
-    local_costs(&frames[0], states(0), opts, &mut cost);
+    local_costs(&frames[0], table(0), opts, &mut cost);
     offsets.push(0);
     back.resize(cost.len(), 0);
     let mut new_cost = Vec::new();
@@ -103,17 +141,9 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
                 };
             }
         }
-        let idx = |s: u8, k: usize| if s == MISSING { k - 1 } else { usize::from(s) };
-        let prev_states = states(t - 1);
-        let prev_k = cp.len().min(MAX_CANDS);
+        let (prev, cur) = (table(t - 1), table(t));
         prev_idx.clear();
-        prev_idx.extend(prev_states.iter().map(|ps| {
-            [
-                idx(ps[0], kp) * kc,
-                idx(ps[1], kp) * kc,
-                idx(ps[2], kp) * kc,
-            ]
-        }));
+        prev_idx.extend(prev.idx.iter().map(|pi| pi.map(|i| i * kc)));
         // Beam: only previous states within BEAM of the best one are continued (a path that
         // much worse would have to win back more than the cost of leaving a track empty).
         // They are taken cheapest first: transition costs are never negative, so once a
@@ -121,24 +151,24 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
         let floor = cost.iter().copied().fold(f64::INFINITY, f64::min);
         order.clear();
         order
-            .extend((0..prev_states.len() as u8).filter(|&i| cost[usize::from(i)] <= floor + BEAM));
+            .extend((0..prev.states.len() as u8).filter(|&i| cost[usize::from(i)] <= floor + BEAM));
         order.sort_unstable_by(|a, b| cost[usize::from(*a)].total_cmp(&cost[usize::from(*b)]));
-        local_costs(cc, states(t), opts, &mut local);
+        local_costs(cc, cur, opts, &mut local);
         new_cost.clear();
-        for (si, st) in states(t).iter().enumerate() {
-            let cur = [idx(st[0], kc), idx(st[1], kc), idx(st[2], kc)];
+        let same = &cur.same[kp - 1];
+        for (si, ci) in cur.idx.iter().enumerate() {
             // The same assignment in the previous frame usually costs least to move from: it
             // gives the first bound.
-            let (mut best, mut arg) = match lookup[prev_k][code(st)] {
+            let (mut best, mut arg) = match same[si] {
                 NONE => (f64::INFINITY, 0u8),
                 same => {
                     let p = usize::from(same);
                     let pj = &prev_idx[p];
                     (
                         cost[p]
-                            + trans[pj[0] + cur[0]]
-                            + trans[pj[1] + cur[1]]
-                            + trans[pj[2] + cur[2]],
+                            + trans[pj[0] + ci[0]]
+                            + trans[pj[1] + ci[1]]
+                            + trans[pj[2] + ci[2]],
                         same,
                     )
                 }
@@ -150,8 +180,7 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
                     break;
                 }
                 let pj = &prev_idx[p];
-                let c =
-                    base + trans[pj[0] + cur[0]] + trans[pj[1] + cur[1]] + trans[pj[2] + cur[2]];
+                let c = base + trans[pj[0] + ci[0]] + trans[pj[1] + ci[1]] + trans[pj[2] + ci[2]];
                 if c < best {
                     best = c;
                     arg = pi;
@@ -176,7 +205,7 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
         .map_or(0, |(i, _)| i);
     let mut out = vec![[None; 3]; n];
     for t in (0..n).rev() {
-        let st = states(t)[s];
+        let st = table(t).states[s];
         for k in 0..3 {
             out[t][k] = (st[k] != MISSING).then(|| frames[t][usize::from(st[k])]);
         }
@@ -189,12 +218,6 @@ const NONE: u8 = u8::MAX;
 /// Previous states costlier than the best by more than this are not continued (the default
 /// cost of one empty track; on the bench speech the tracks are the same as with no beam).
 const BEAM: f64 = 4.0;
-
-/// A state as an index into a 6×6×6 table (missing = 5).
-fn code(st: &[u8; 3]) -> usize {
-    let c = |v: u8| if v == MISSING { 5 } else { usize::from(v) };
-    c(st[0]) * 36 + c(st[1]) * 6 + c(st[2])
-}
 
 /// All assignments of increasing candidate indices (or missing) to three tracks.
 fn states_for(k: usize) -> Vec<[u8; 3]> {
@@ -214,7 +237,7 @@ fn states_for(k: usize) -> Vec<[u8; 3]> {
 }
 
 /// Local costs of every state of a frame, from per-candidate terms computed once.
-fn local_costs(c: &[Candidate], states: &[[u8; 3]], o: &TrackerOptions, out: &mut Vec<f64>) {
+fn local_costs(c: &[Candidate], table: &Table, o: &TrackerOptions, out: &mut Vec<f64>) {
     let k = c.len().min(MAX_CANDS);
     let mut term = [[0.0; MAX_CANDS]; 3];
     let mut skip = [0.0; MAX_CANDS];
@@ -227,24 +250,20 @@ fn local_costs(c: &[Candidate], states: &[[u8; 3]], o: &TrackerOptions, out: &mu
     }
     let missing = if c.is_empty() { 0.0 } else { o.missing_cost };
     out.clear();
-    for st in states {
+    for (st, &skipped) in table.states.iter().zip(&table.skipped) {
         let mut cost = 0.0;
-        let mut top = None;
         for (t, &s) in st.iter().enumerate() {
             if s == MISSING {
                 cost += missing;
             } else {
                 cost += term[t][usize::from(s)];
-                top = Some(usize::from(s));
             }
         }
         // Narrow candidates left out below the highest assigned one (wrong numbering).
-        if let Some(top) = top {
-            for (i, pen) in skip.iter().enumerate().take(top) {
-                if !st.contains(&(i as u8)) {
-                    cost += pen;
-                }
-            }
+        let mut m = skipped;
+        while m != 0 {
+            cost += skip[m.trailing_zeros() as usize];
+            m &= m - 1;
         }
         out.push(cost);
     }
