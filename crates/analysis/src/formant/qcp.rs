@@ -70,6 +70,8 @@ pub(crate) struct Qcp {
     /// filter for the residual of the next samples.
     model: Vec<f64>,
     peaks: Vec<(usize, f64)>,
+    /// Samples of the frame within `min_distance` of a GCI taken so far.
+    blocked: Vec<bool>,
     gcis: Vec<usize>,
     runs: Vec<(usize, usize)>,
     cov: Vec<f64>,
@@ -94,6 +96,7 @@ impl Qcp {
             res: Vec::new(),
             model: Vec::new(),
             peaks: Vec::new(),
+            blocked: Vec::new(),
             gcis: Vec::new(),
             runs: Vec::new(),
             cov: vec![0.0; m * m],
@@ -262,9 +265,16 @@ impl Qcp {
         }
         self.peaks.sort_unstable_by(|a, b| b.1.total_cmp(&a.1));
         self.gcis.clear();
+        // A peak is taken unless one taken before lies within `min_distance` of it: each taken
+        // one blocks its neighbourhood, so the test is one lookup.
+        let md = self.min_distance;
+        self.blocked.clear();
+        self.blocked.resize(n, false);
         for &(i, _) in &self.peaks {
-            if self.gcis.iter().all(|&g| g.abs_diff(i) > self.min_distance) {
+            if !self.blocked[i] {
                 self.gcis.push(i);
+                let (a, b) = (i.saturating_sub(md), (i + md + 1).min(n));
+                self.blocked[a..b].fill(true);
             }
         }
         self.gcis.sort_unstable();
