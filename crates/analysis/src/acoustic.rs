@@ -36,7 +36,12 @@ impl Default for AcousticOptions {
 /// `(n + 0.5)/fps`, weights in 0..=1 (never NaN) and loudness per frame.
 pub fn analyze_acoustic(audio: &Audio, opts: &AcousticOptions) -> Result<Track> {
     let mut an = StreamAnalyzer::new(audio.sample_rate, opts.clone())?;
-    let mut frames = an.push(&audio.samples);
+    // In blocks, as a file is read: the analyser's buffers stay a block long, not the audio's
+    // length (the same frames either way).
+    let mut frames = Vec::new();
+    for block in audio.samples.chunks(BLOCK) {
+        frames.extend(an.push(block));
+    }
     frames.extend(an.finish());
     Ok(track_of(frames, audio.duration_s(), opts))
 }
@@ -50,7 +55,7 @@ pub fn analyze_acoustic_file(path: &std::path::Path, opts: &AcousticOptions) -> 
     let mut an = StreamAnalyzer::new(rate, opts.clone())?;
     let mut frames = Vec::new();
     let mut samples = 0u64;
-    while let Some(block) = reader.next_block(1 << 16)? {
+    while let Some(block) = reader.next_block(BLOCK)? {
         samples += block.len() as u64;
         frames.extend(an.push(&block));
     }
@@ -60,6 +65,9 @@ pub fn analyze_acoustic_file(path: &std::path::Path, opts: &AcousticOptions) -> 
     frames.extend(an.finish());
     Ok(track_of(frames, samples as f64 / f64::from(rate), opts))
 }
+
+/// Samples pushed into the analyser at a time.
+const BLOCK: usize = 1 << 16;
 
 fn track_of(
     mut frames: Vec<crate::stream::FrameWeights>,
