@@ -531,29 +531,40 @@ pub fn write_formants_csv<W: Write>(frames: &[FormantFrame], mut w: W) -> io::Re
 /// Appends `x` with `decimals` digits after the point, rounded half to even like `{:.N}`
 /// (exactly so for `f32` values at 1 or 2 decimals: `x·10ⁿ` is exact in `f64`).
 fn push_fixed(out: &mut Vec<u8>, x: f64, decimals: u32) {
+    /// 2⁵²: below it, adding it and taking it away again leaves the nearest integer, ties to
+    /// even (IEEE round to nearest), without a call to `rint`.
+    const TWO_52: f64 = 4_503_599_627_370_496.0;
     let scale = 10u64.pow(decimals);
-    let v = (x * scale as f64).round_ties_even();
-    if !v.is_finite() || v.abs() >= 9.0e15 {
+    let a = (x * scale as f64).abs();
+    if a.is_nan() || a >= TWO_52 {
         let _ = write!(out, "{x:.prec$}", prec = decimals as usize);
         return;
     }
-    if x.is_sign_negative() {
-        out.push(b'-');
-    }
-    // Digits by hand: `write!` with `Display for u64` was a quarter of the CSV's time.
-    let mut v = v.abs() as u64;
+    let v = ((a + TWO_52) - TWO_52) as u64;
+    // Digits by hand, from the right (`write!` with floats was a third of the CSV's time).
+    let (mut int, mut frac) = (v / scale, v % scale);
     let mut digits = [0u8; 24];
     let mut k = digits.len();
-    let mut written = 0;
-    while written <= decimals || v > 0 {
-        if written == decimals && decimals > 0 {
-            k -= 1;
-            digits[k] = b'.';
-        }
+    for _ in 0..decimals {
         k -= 1;
-        digits[k] = b'0' + (v % 10) as u8;
-        v /= 10;
-        written += 1;
+        digits[k] = b'0' + (frac % 10) as u8;
+        frac /= 10;
+    }
+    if decimals > 0 {
+        k -= 1;
+        digits[k] = b'.';
+    }
+    loop {
+        k -= 1;
+        digits[k] = b'0' + (int % 10) as u8;
+        int /= 10;
+        if int == 0 {
+            break;
+        }
+    }
+    if x.is_sign_negative() {
+        k -= 1;
+        digits[k] = b'-';
     }
     out.extend_from_slice(&digits[k..]);
 }

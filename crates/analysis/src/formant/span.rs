@@ -83,7 +83,7 @@ impl Window {
         }
     }
 
-    /// Room for samples `start..end` at the end, zeroed, to be written in place.
+    /// Room for the samples from the end up to `end`, zeroed, to be written in place.
     pub fn grow_to(&mut self, end: usize) -> &mut [f32] {
         let from = self.buf.len();
         self.pad_to(end);
