@@ -30,13 +30,9 @@ fn main() -> kuchipaku_runtime::Result<()> {
     for frame in 0..frames {
         let audio_clock = frame as f64 / 60.0;
         line.write(audio_clock, &mut weights)?;
-        let mut top: Vec<(usize, f32)> = weights.iter().copied().enumerate().collect();
-        top.sort_by(|a, b| b.1.total_cmp(&a.1));
-        let shown: Vec<String> = top
+        let shown: Vec<String> = kuchipaku_runtime::strongest(names, &weights, 3)
             .iter()
-            .take(3)
-            .filter(|(_, w)| *w > 0.01)
-            .map(|&(k, w)| format!("{} {w:.2}", names[k]))
+            .map(|(name, w)| format!("{name} {w:.2}"))
             .collect();
         println!("{audio_clock:6.3} s  {}", shown.join(", "));
     }

@@ -36,6 +36,7 @@
 //! | `lipsync` | [`Lipsync`]: a face's targets, mapping and scene, set up once |
 //! | `player`, `live` | [`TrackPlayer`] (an analysed line), [`LivePlayer`] (the streaming analyser) |
 //! | `convention` | [`Convention`]: mappings for VRM 1, VRM 0, ARKit and ICT-FaceKit names |
+//! | `inspect` | [`strongest`]: a frame's strongest targets, for a log line or an overlay |
 //! | [`project`] | the project file (`*.kuchipaku.json`): inputs, the artist's [`Scene`], settings |
 //! | `atomic` | [`write_atomic`]: saves that a crash cannot tear |
 //! | `error` | [`Error`], one enum for the crate |
@@ -43,6 +44,7 @@
 mod atomic;
 mod convention;
 mod error;
+mod inspect;
 mod lipsync;
 mod live;
 mod player;
@@ -51,6 +53,7 @@ pub mod project;
 pub use atomic::write_atomic;
 pub use convention::{Convention, character_for};
 pub use error::{Error, Result};
+pub use inspect::strongest;
 pub use lipsync::Lipsync;
 pub use live::LivePlayer;
 pub use player::{TrackPlayer, load_track};

@@ -75,13 +75,9 @@ fn record(
 
 /// The three strongest targets, `jawOpen 0.42, …`.
 fn strongest(names: &[String], weights: &[f32]) -> String {
-    let mut top: Vec<(usize, f32)> = weights.iter().copied().enumerate().collect();
-    top.sort_by(|a, b| b.1.total_cmp(&a.1));
-    let shown: Vec<String> = top
+    let shown: Vec<String> = kuchipaku_runtime::strongest(names, weights, 3)
         .iter()
-        .take(3)
-        .filter(|(_, w)| *w > 0.01)
-        .map(|&(k, w)| format!("{} {w:.2}", names.get(k).map_or("?", String::as_str)))
+        .map(|(name, w)| format!("{name} {w:.2}"))
         .collect();
     shown.join(", ")
 }
