@@ -23,6 +23,7 @@ use crate::autosave::Autosave;
 use crate::control_mode::ControlMode;
 use crate::document::{self, Document};
 use crate::edit::{self, CurveId};
+use crate::editor::{Applied, Editor};
 use crate::export::{self, ExportKind};
 use crate::face_view::{FaceInput, FaceView};
 use crate::history::History;

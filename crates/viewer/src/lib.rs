@@ -26,6 +26,7 @@ pub mod autosave;
 pub mod control_mode;
 pub mod document;
 pub mod edit;
+pub mod editor;
 mod error;
 pub mod export;
 pub mod face_render;

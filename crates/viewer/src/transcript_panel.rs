@@ -131,11 +131,11 @@ impl crate::app::ViewerApp {
             return;
         }
         self.doc.transcript_error = None;
-        let before = self.doc.project.clone();
-        self.doc.project.phones_from = PhonesFrom::Transcript;
-        // The commit starts the analysis when the source changed; aligning again (after
-        // editing the text) starts it here.
-        self.commit("Align transcript", before);
+        // The edit starts the analysis when the source changed; aligning again (after editing
+        // the text) starts it here.
+        self.edit("Align transcript", |p| {
+            p.phones_from = PhonesFrom::Transcript
+        });
         let wanted = PhoneSource::Transcript(text);
         if self.doc.analyzing().map(|r| &r.phones) != Some(&wanted) {
             self.doc.reanalyze_in_background();

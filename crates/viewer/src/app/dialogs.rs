@@ -108,11 +108,9 @@ impl ViewerApp {
                 });
                 if let Some(p) = go {
                     keep = false;
-                    let before = self.doc.project.clone();
-                    self.doc
-                        .project
-                        .set_input(kind, (!p.is_empty()).then(|| PathBuf::from(p)));
-                    self.commit(format!("Relink {}", kind.label()), before);
+                    self.edit(format!("Relink {}", kind.label()), |project| {
+                        project.set_input(kind, (!p.is_empty()).then(|| PathBuf::from(p)));
+                    });
                 }
             }
             Dialog::Recovery(rec, recovered) => {

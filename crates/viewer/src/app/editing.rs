@@ -4,14 +4,29 @@
 use super::*;
 
 impl ViewerApp {
+    /// The document and its history, for one action ([`Editor`]).
+    pub fn editor(&mut self) -> Editor<'_> {
+        Editor::new(&mut self.doc, &mut self.history)
+    }
+
     /// Records an edit whose previous state was `before` (nothing if nothing changed).
     pub fn commit(&mut self, label: impl Into<String>, before: Project) {
         let label = label.into();
-        if self
-            .history
-            .record_if_changed(label.clone(), before, &self.doc.project)
-        {
-            self.after_change();
+        let applied = self.editor().commit(&label, before);
+        self.recorded(label, applied);
+    }
+
+    /// Changes the project with `change` and records it as one undo step.
+    pub fn edit(&mut self, label: impl Into<String>, change: impl FnOnce(&mut Project)) {
+        let label = label.into();
+        let applied = self.editor().edit(&label, change);
+        self.recorded(label, applied);
+    }
+
+    /// After a change was recorded (`Some`): the views follow and the status bar names it.
+    fn recorded(&mut self, label: String, applied: Option<Applied>) {
+        if let Some(applied) = applied {
+            self.follow(applied);
             self.info(label);
         }
     }
@@ -22,13 +37,11 @@ impl ViewerApp {
         self.commit(label, p);
     }
 
-    pub(super) fn after_change(&mut self) {
-        let reloaded = self.doc.sync_inputs();
-        if reloaded {
+    /// The views and playback follow a change the editor applied.
+    fn follow(&mut self, applied: Applied) {
+        if applied.inputs_reloaded {
             self.control.invalidate();
             self.load_playback();
-        } else if self.doc.needs_analysis() {
-            self.doc.reanalyze_in_background();
         }
         self.playback.set_speed(self.doc.project.settings.speed);
         self.playback.set_loop(self.doc.project.settings.loop_range);
@@ -40,15 +53,15 @@ impl ViewerApp {
     }
 
     pub fn undo(&mut self) {
-        if let Some(l) = self.history.undo(&mut self.doc.project) {
-            self.after_change();
+        if let Some((l, applied)) = self.editor().undo() {
+            self.follow(applied);
             self.info(format!("Undid {l}"));
         }
     }
 
     pub fn redo(&mut self) {
-        if let Some(l) = self.history.redo(&mut self.doc.project) {
-            self.after_change();
+        if let Some((l, applied)) = self.editor().redo() {
+            self.follow(applied);
             self.info(format!("Redid {l}"));
         }
     }
@@ -160,10 +173,10 @@ impl ViewerApp {
         if edit::curve(&self.doc.project.scene, &id).is_some() {
             return;
         }
-        let before = self.doc.project.clone();
-        edit::curve_mut(&mut self.doc.project.scene, &id);
-        self.timeline.active = id.clone();
-        self.commit(format!("Add {}", id.label()), before);
+        self.edit(format!("Add {}", id.label()), |p| {
+            edit::curve_mut(&mut p.scene, &id);
+        });
+        self.timeline.active = id;
     }
 
     /// Builds (or keeps) the control-point rig for the current face, mapping and scene.
@@ -191,10 +204,12 @@ impl ViewerApp {
 
     /// Numeric entry changes a value every frame of a drag: one undo step for the whole drag.
     pub(crate) fn commit_merged(&mut self, label: &str, before: Project, pointer_held: bool) {
-        if pointer_held && self.history.undo_label() == Some(label) {
-            self.after_change();
-            return;
+        let merged = pointer_held && self.history.undo_label() == Some(label);
+        if let Some(applied) = self.editor().commit_merged(label, before, pointer_held) {
+            self.follow(applied);
+            if !merged {
+                self.info(label);
+            }
         }
-        self.commit(label, before);
     }
 }

@@ -127,12 +127,12 @@ impl ViewerApp {
     }
 
     pub(super) fn relink(&mut self, kind: InputKind, path: PathBuf) {
-        let before = self.doc.project.clone();
-        self.doc.project.set_input(kind, Some(path));
-        if kind == InputKind::Alignment {
-            self.doc.project.phones_from = project::PhonesFrom::Alignment;
-        }
-        self.commit(format!("Relink {}", kind.label()), before);
+        self.edit(format!("Relink {}", kind.label()), |p| {
+            p.set_input(kind, Some(path));
+            if kind == InputKind::Alignment {
+                p.phones_from = project::PhonesFrom::Alignment;
+            }
+        });
     }
 
     /// The file autosave writes to.
