@@ -19,22 +19,31 @@ use crate::audio::Audio;
 /// rate.
 /// `vtln` warps the front end to the voice ([`super::vtln`]); off, the features are Julius's.
 pub fn features(model: &AcousticModel, audio: &Audio, vtln: bool) -> Result<Features> {
-    let mut a = if audio.sample_rate == model.conditions.sample_rate {
-        audio.clone()
-    } else {
-        audio.resampled(model.conditions.sample_rate)?
-    };
-    normalise_level(&mut a.samples);
+    let rate = model.conditions.sample_rate;
+    // Audio at the model's rate and level already (the pipeline normalises it first) is used
+    // as it is: no copy of the whole signal.
+    let samples: std::borrow::Cow<'_, [f32]> =
+        if audio.sample_rate == rate && level_is_standard(&audio.samples) {
+            std::borrow::Cow::Borrowed(&audio.samples)
+        } else {
+            let mut a = if audio.sample_rate == rate {
+                audio.samples.clone()
+            } else {
+                audio.resampled(rate)?.samples
+            };
+            normalise_level(&mut a);
+            std::borrow::Cow::Owned(a)
+        };
 
     let warp = if vtln {
-        super::vtln::estimate(model, &a.samples)?
+        super::vtln::estimate(model, &samples)?
     } else {
         1.0
     };
     log::info!("vocal-tract-length warp {warp:.2}");
     Ok(Frontend::new(&model.conditions)?
         .with_warp(warp)?
-        .batch(&a.samples))
+        .batch(&samples))
 }
 
 /// Removes a DC offset (the signal's mean, when above −60 dBFS) and brings the speech to the standard level
@@ -44,16 +53,34 @@ pub fn normalise_level(samples: &mut [f32]) {
     if samples.is_empty() {
         return;
     }
-    let mean = (samples.iter().map(|s| f64::from(*s)).sum::<f64>() / samples.len() as f64) as f32;
-    // Only an offset that matters (above −60 dBFS) is taken out: below that the front end's
-    // per-frame pre-emphasis removes it anyway, and Julius's features stay exactly Julius's.
-    if mean.abs() > 1e-3 {
+    let mean = mean(samples);
+    if offset_matters(mean) {
         samples.iter_mut().for_each(|s| *s -= mean);
     }
     let gain = mfcc::level_gain(samples);
-    if (gain - 1.0).abs() > 1e-4 {
+    if gain_matters(gain) {
         samples.iter_mut().for_each(|s| *s *= gain);
     }
+}
+
+/// Whether [`normalise_level`] would leave `samples` as they are.
+fn level_is_standard(samples: &[f32]) -> bool {
+    samples.is_empty()
+        || !(offset_matters(mean(samples)) || gain_matters(mfcc::level_gain(samples)))
+}
+
+fn mean(samples: &[f32]) -> f32 {
+    (samples.iter().map(|s| f64::from(*s)).sum::<f64>() / samples.len() as f64) as f32
+}
+
+/// Only an offset that matters (above −60 dBFS) is taken out: below that the front end's
+/// per-frame pre-emphasis removes it anyway, and Julius's features stay exactly Julius's.
+fn offset_matters(mean: f32) -> bool {
+    mean.abs() > 1e-3
+}
+
+fn gain_matters(gain: f32) -> bool {
+    (gain - 1.0).abs() > 1e-4
 }
 
 /// The transcript's words as the aligner takes them.
