@@ -110,6 +110,24 @@ pub fn viterbi(
     dim: usize,
     opts: SearchOptions,
 ) -> Option<Path> {
+    search(model, net, frames, dim, opts, HISTORY_KEPT_AT_LEAST)
+}
+
+/// The history is compacted once it holds this many records and twice as many as the last
+/// compaction kept: memory follows the paths still alive (their common past is the decoded
+/// phones so far, a few records a second), not every phone entry of the file (one per
+/// reachable node per frame: 40 a frame in the phone loop, 64 KB a second of audio).
+const HISTORY_KEPT_AT_LEAST: usize = 1 << 16;
+
+/// [`viterbi`], compacting the history from `gc_from` records on.
+fn search(
+    model: &AcousticModel,
+    net: &Network,
+    frames: &[f32],
+    dim: usize,
+    opts: SearchOptions,
+    gc_from: usize,
+) -> Option<Path> {
     let t_len = frames.len().checked_div(dim).unwrap_or(0);
     if t_len == 0 || net.nodes.is_empty() {
         return None;
@@ -139,6 +157,7 @@ pub fn viterbi(
     let packed = PackedModel::new(model);
     let mut cache = LikelihoodCache::new(&packed);
     let mut touched: Vec<usize> = Vec::new();
+    let mut gc_at = gc_from;
 
     for t in 0..t_len {
         let x = &frames[t * dim..(t + 1) * dim];
@@ -290,6 +309,19 @@ pub fn viterbi(
             entry[q] = ninf;
         }
         active = next_active;
+        if hist.len() >= gc_at {
+            // Only what the next frames read survives: the active models' live states and exits.
+            let kept = compact(
+                &mut hist,
+                &active,
+                &offset,
+                &prev,
+                &mut prev_h,
+                &exit,
+                &mut exit_h,
+            );
+            gc_at = gc_from.max(2 * kept);
+        }
     }
 
     // The best final node's exit after the last frame.
@@ -337,6 +369,67 @@ pub fn viterbi(
         segments,
         score: best,
     })
+}
+
+/// Drops the history records no live path leads back to and renumbers the rest (in order, so
+/// a record's `prev` stays before it); the live pointers, `prev_h` of the active models' live
+/// states and `exit_h` of their exits, are renumbered with them. Returns the records kept.
+fn compact(
+    hist: &mut Vec<Hist>,
+    active: &[usize],
+    offset: &[usize],
+    prev: &[f32],
+    prev_h: &mut [u32],
+    exit: &[f32],
+    exit_h: &mut [u32],
+) -> usize {
+    let mut keep = vec![false; hist.len()];
+    let mut mark = |mut h: u32| {
+        while h != NO_HIST && !keep[h as usize] {
+            keep[h as usize] = true;
+            h = hist[h as usize].prev;
+        }
+    };
+    for &k in active {
+        for i in offset[k]..offset[k + 1] {
+            if prev[i] > f32::NEG_INFINITY {
+                mark(prev_h[i]);
+            }
+        }
+        if exit[k] > f32::NEG_INFINITY {
+            mark(exit_h[k]);
+        }
+    }
+    let mut new_index = vec![NO_HIST; hist.len()];
+    let mut n = 0;
+    for i in 0..hist.len() {
+        if keep[i] {
+            let mut r = hist[i];
+            if r.prev != NO_HIST {
+                r.prev = new_index[r.prev as usize];
+            }
+            hist[n] = r;
+            new_index[i] = n as u32;
+            n += 1;
+        }
+    }
+    hist.truncate(n);
+    let renumber = |h: &mut u32| {
+        if *h != NO_HIST {
+            *h = new_index[*h as usize];
+        }
+    };
+    for &k in active {
+        for i in offset[k]..offset[k + 1] {
+            if prev[i] > f32::NEG_INFINITY {
+                renumber(&mut prev_h[i]);
+            }
+        }
+        if exit[k] > f32::NEG_INFINITY {
+            renumber(&mut exit_h[k]);
+        }
+    }
+    n
 }
 
 #[cfg(test)]
@@ -468,6 +561,38 @@ mod tests {
             .map(|s| s.node)
             .collect();
         assert_eq!(nodes, vec![0, 2]);
+    }
+
+    #[test]
+    fn compacting_the_history_changes_no_path() {
+        // A loop over x, y and the skippable sp, on 600 frames that wander between the three.
+        let m = toy();
+        let all: Vec<(usize, f32)> = (0..3).map(|n| (n, -1.0)).collect();
+        let net = Network {
+            nodes: (0..3)
+                .map(|hmm| Node {
+                    hmm,
+                    next: all.clone(),
+                })
+                .collect(),
+            starts: all.clone(),
+            finals: vec![0, 1, 2],
+        };
+        let mut s = 1u64;
+        let frames: Vec<f32> = (0..600)
+            .map(|t| {
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1);
+                let noise = (s >> 40) as f32 / (1u64 << 24) as f32 * 8.0 - 4.0;
+                [0.0, 10.0, -10.0][(t / 7 + t / 13) % 3] + noise
+            })
+            .collect();
+        let opts = SearchOptions { beam: 30.0 };
+        let whole = search(&m, &net, &frames, 1, opts, usize::MAX).expect("a path");
+        assert!(whole.segments.len() > 50, "{}", whole.segments.len());
+        for gc_from in [1, 7, 100] {
+            let p = search(&m, &net, &frames, 1, opts, gc_from).expect("a path");
+            assert_eq!(p, whole, "compacting from {gc_from} records");
+        }
     }
 
     #[test]
