@@ -478,7 +478,11 @@ fn best_ceiling(
     let mut best: Option<Best> = None;
     for run in runs {
         let tracks = track(&run.candidates, &opts.tracker);
-        let voiced: Vec<bool> = run.candidates.iter().map(|c| !c.is_empty()).collect();
+        let voiced: Vec<bool> = run
+            .candidates
+            .iter()
+            .map(|c| !c.as_ref().is_empty())
+            .collect();
         let stress = if several {
             path_stress(&tracks, &voiced)
         } else {

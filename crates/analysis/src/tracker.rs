@@ -48,6 +48,31 @@ const MISSING: u8 = u8::MAX;
 /// 35 states; with five, 56 states changed 7 of 18 000 cells of the bench speech).
 const MAX_CANDS: usize = 4;
 
+/// What the tracker reads of a frame's candidates (sorted by frequency): the lowest
+/// [`MAX_CANDS`], kept inline, so a long file's frames need no allocation each.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Lowest {
+    c: [Candidate; MAX_CANDS],
+    n: u8,
+}
+
+impl Lowest {
+    pub fn of(c: &[Candidate]) -> Self {
+        let mut l = Self {
+            c: [Candidate { f: 0.0, b: 0.0 }; MAX_CANDS],
+            n: c.len().min(MAX_CANDS) as u8,
+        };
+        l.c[..usize::from(l.n)].copy_from_slice(&c[..usize::from(l.n)]);
+        l
+    }
+}
+
+impl AsRef<[Candidate]> for Lowest {
+    fn as_ref(&self) -> &[Candidate] {
+        &self.c[..usize::from(self.n)]
+    }
+}
+
 /// The states of a frame with `k` candidates (`k ≤ MAX_CANDS`), and what the search needs of
 /// each, worked out once rather than per frame.
 struct Table {
@@ -99,7 +124,11 @@ impl Table {
 
 /// Tracks F1–F3 over frames of candidates (each sorted by frequency). Returns, per frame, the
 /// chosen candidate for each track or `None`.
-pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Candidate>; 3]> {
+pub fn track<C: AsRef<[Candidate]>>(
+    frames: &[C],
+    opts: &TrackerOptions,
+) -> Vec<[Option<Candidate>; 3]> {
+    let frames: Vec<&[Candidate]> = frames.iter().map(AsRef::as_ref).collect();
     let n = frames.len();
     if n == 0 {
         return Vec::new();
@@ -111,7 +140,7 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
     let mut back: Vec<u8> = Vec::with_capacity(n * 8);
     let mut cost: Vec<f64> = Vec::new();
     let mut local: Vec<f64> = Vec::new();
-    local_costs(&frames[0], table(0), opts, &mut cost);
+    local_costs(frames[0], table(0), opts, &mut cost);
     offsets.push(0);
     back.resize(cost.len(), 0);
     let mut new_cost = Vec::new();
@@ -120,11 +149,11 @@ pub fn track(frames: &[Vec<Candidate>], opts: &TrackerOptions) -> Vec<[Option<Ca
     let mut trans = [0.0; (MAX_CANDS + 1) * (MAX_CANDS + 1)];
     let mut log_prev = [0.0; MAX_CANDS];
     let mut log_cur = [0.0; MAX_CANDS];
-    for (l, c) in log_prev.iter_mut().zip(&frames[0]) {
+    for (l, c) in log_prev.iter_mut().zip(frames[0]) {
         *l = c.f.log2();
     }
     for t in 1..n {
-        let (cp, cc) = (&frames[t - 1], &frames[t]);
+        let (cp, cc) = (frames[t - 1], frames[t]);
         let kp = cp.len().min(MAX_CANDS) + 1;
         let kc = cc.len().min(MAX_CANDS) + 1;
         for (l, c) in log_cur.iter_mut().zip(cc) {

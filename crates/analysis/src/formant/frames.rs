@@ -7,7 +7,7 @@ use super::polyphase::Polyphase;
 use super::span::{Span, Window};
 use super::{CandidateAnalyser, FormantOptions};
 use crate::frame::frame_centre;
-use crate::tracker::Candidate;
+use crate::tracker::{Candidate, Lowest};
 
 /// How frames at the analysis rate get their samples.
 enum Source {
@@ -35,7 +35,10 @@ pub(super) struct CeilingFrames {
     an: CandidateAnalyser,
     /// The samples a frame centred at 0 reads, `lo..hi`.
     span: (isize, isize),
-    pub candidates: Vec<Vec<Candidate>>,
+    /// Per frame, the candidates the tracker reads.
+    pub candidates: Vec<Lowest>,
+    /// One frame's candidates, all of them, before the tracker's share is kept.
+    scratch: Vec<Candidate>,
 }
 
 impl CeilingFrames {
@@ -82,6 +85,7 @@ impl CeilingFrames {
             span: an.span(),
             an,
             candidates: Vec::with_capacity(gate.loudness_db.len()),
+            scratch: Vec::new(),
         }
     }
 
@@ -101,18 +105,17 @@ impl CeilingFrames {
         let held = (x.base + x.samples.len()) as isize;
         while self.candidates.len() < gate.loudness_db.len() {
             let i = self.candidates.len();
-            let mut cands = Vec::new();
+            self.scratch.clear();
             if !gate.silent(i, self.silence_db) {
-                // Room for every pole pair at once (one allocation, not two and a copy).
-                cands.reserve_exact(self.an.order / 2);
                 let (lo, hi) = self.wants(i);
                 let c = self.centre(i);
+                let cands = &mut self.scratch;
                 match &mut self.source {
                     Source::Input => {
                         if !eof && hi.min(self.len as isize) > held {
                             break;
                         }
-                        self.an.candidates(x, c, &mut cands);
+                        self.an.candidates(x, c, cands);
                     }
                     Source::Resampled { rs, out, done } => {
                         let s = (lo.max(0) as usize).max(*done).min(self.len);
@@ -125,11 +128,11 @@ impl CeilingFrames {
                             rs.fill(x, s, out.grow_to(e));
                             *done = e;
                         }
-                        self.an.candidates(out.span(self.len), c, &mut cands);
+                        self.an.candidates(out.span(self.len), c, cands);
                     }
                 }
             }
-            self.candidates.push(cands);
+            self.candidates.push(Lowest::of(&self.scratch));
             let next = self.wants(i + 1).0.max(0) as usize;
             if let Source::Resampled { out, .. } = &mut self.source {
                 out.forget_before(next);
