@@ -263,18 +263,7 @@ impl CandidateAnalyser {
             };
             roots_warm(a, &mut self.quads)
         } else {
-            match x.slice(start, self.buf.len()) {
-                Some(v) => {
-                    for (b, v) in self.buf.iter_mut().zip(v) {
-                        *b = f64::from(*v);
-                    }
-                }
-                None => {
-                    for (k, b) in self.buf.iter_mut().enumerate() {
-                        *b = f64::from(x.at(start + k as isize));
-                    }
-                }
-            }
+            x.extract(start, &mut self.buf);
             let prev = f64::from(x.at(start - 1));
             pre_emphasize(&mut self.buf, prev, self.pre_emph_hz, self.fs);
             let Some(model) = self.windowed_lpc() else {

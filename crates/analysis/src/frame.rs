@@ -39,26 +39,6 @@ pub fn hann_window(n: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Copies `len` samples starting at `start` (may be negative or run past the end: zeros).
-pub fn extract(samples: &[f32], start: isize, out: &mut [f64]) {
-    if start >= 0 && start as usize + out.len() <= samples.len() {
-        let s = start as usize;
-        let n = out.len();
-        for (o, v) in out.iter_mut().zip(&samples[s..s + n]) {
-            *o = f64::from(*v);
-        }
-        return;
-    }
-    for (k, o) in out.iter_mut().enumerate() {
-        let i = start + k as isize;
-        *o = if i >= 0 && (i as usize) < samples.len() {
-            f64::from(samples[i as usize])
-        } else {
-            0.0
-        };
-    }
-}
-
 /// First-order pre-emphasis `y[n] = x[n] − α·x[n−1]`, `α = exp(−2π·from_hz/fs)`, in place.
 /// `prev` is the sample before the frame (0 at the start of a signal).
 pub fn pre_emphasize(x: &mut [f64], prev: f64, from_hz: f64, fs: f64) {

@@ -39,6 +39,22 @@ impl<'a> Span<'a> {
             .unwrap_or(0.0)
     }
 
+    /// Copies samples `start..start + out.len()` into `out` (zeros outside the signal).
+    pub fn extract(&self, start: isize, out: &mut [f64]) {
+        match self.slice(start, out.len()) {
+            Some(v) => {
+                for (o, v) in out.iter_mut().zip(v) {
+                    *o = f64::from(*v);
+                }
+            }
+            None => {
+                for (k, o) in out.iter_mut().enumerate() {
+                    *o = f64::from(self.at(start + k as isize));
+                }
+            }
+        }
+    }
+
     /// Samples `start..start + n` as a slice, where they all lie in the signal and are held.
     #[inline]
     pub fn slice(&self, start: isize, n: usize) -> Option<&'a [f32]> {
@@ -128,6 +144,10 @@ mod tests {
                 }
             }
             assert_eq!(s.slice(from as isize, 100), whole.slice(from as isize, 100));
+            let (mut a, mut b) = ([0.0; 64], [0.0; 64]);
+            s.extract(w.end() as isize - 64, &mut a);
+            whole.extract(w.end() as isize - 64, &mut b);
+            assert_eq!(a, b);
             w.forget_before(from);
             assert!(w.span(x.len()).base <= from);
         }
@@ -135,6 +155,9 @@ mod tests {
         let s = w.span(x.len());
         assert!(s.base > 0);
         assert_eq!((s.at(-1), s.at(x.len() as isize)), (0.0, 0.0));
+        let mut edge = [1.0; 4];
+        whole.extract(-2, &mut edge);
+        assert_eq!(edge, [0.0, 0.0, 0.0, 1.0]);
         assert!(s.slice(x.len() as isize - 10, 11).is_none());
         assert!(s.slice(s.base as isize - 1, 2).is_none());
     }
