@@ -404,6 +404,7 @@ pub fn analyze_formants_file(path: &Path, opts: &FormantOptions) -> Result<Vec<F
     gate.advance(x.span(len), true);
     let gate = gate.finish();
     let runs: Option<Vec<_>> = ceilings(opts)
+        .into_iter()
         .map(|c| CeilingFrames::new(rate, len, opts, &gate, c))
         .collect();
     let Some(mut runs) = runs else {
@@ -441,20 +442,15 @@ pub fn analyze_formants_file(path: &Path, opts: &FormantOptions) -> Result<Vec<F
 const BLOCK: usize = 1 << 13;
 
 /// The ceilings tried: the one set, or `max_formant_hz·{0.82 … 1.18}` with `auto_ceiling`.
-fn ceilings(opts: &FormantOptions) -> impl Iterator<Item = f64> + use<> {
-    let (max, auto) = (opts.max_formant_hz, opts.auto_ceiling);
-    let ks: &[f64] = if auto {
-        &[0.82, 0.91, 1.0, 1.09, 1.18]
+fn ceilings(opts: &FormantOptions) -> Vec<f64> {
+    if opts.auto_ceiling {
+        [0.82, 0.91, 1.0, 1.09, 1.18]
+            .iter()
+            .map(|k| (opts.max_formant_hz * k / 250.0).round() * 250.0)
+            .collect()
     } else {
-        &[1.0]
-    };
-    ks.iter().map(move |k| {
-        if auto {
-            (max * k / 250.0).round() * 250.0
-        } else {
-            max
-        }
-    })
+        vec![opts.max_formant_hz]
+    }
 }
 
 /// Tracks each ceiling's candidates and keeps the steadiest tracks: the frames and the ceiling.

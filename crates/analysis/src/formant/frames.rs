@@ -60,18 +60,28 @@ impl CeilingFrames {
             return None;
         }
         let rs = Polyphase::new(rate_in, fs_out, len_in)?;
-        let mut f = Self::over_resampled(rs.len_out(), opts, gate, ceiling);
-        f.len_in = len_in;
-        f.source = Source::Resampled {
+        let len = rs.len_out();
+        let source = Source::Resampled {
             rs,
             out: Window::default(),
             done: 0,
         };
-        Some(f)
+        Some(Self::with_source(source, len, len_in, opts, gate, ceiling))
     }
 
     /// Frames that read an input already at the analysis rate, `len` samples long.
     pub fn over_resampled(len: usize, opts: &FormantOptions, gate: &Gate, ceiling: f64) -> Self {
+        Self::with_source(Source::Input, len, len, opts, gate, ceiling)
+    }
+
+    fn with_source(
+        source: Source,
+        len: usize,
+        len_in: usize,
+        opts: &FormantOptions,
+        gate: &Gate,
+        ceiling: f64,
+    ) -> Self {
         let fs = f64::from(analysis_rate(ceiling));
         let an = CandidateAnalyser::new(fs, opts).with_dc(gate.dc);
         Self {
@@ -79,9 +89,9 @@ impl CeilingFrames {
             fs,
             step_s: opts.step_s,
             silence_db: opts.silence_db,
-            source: Source::Input,
+            source,
             len,
-            len_in: len,
+            len_in,
             span: an.span(),
             an,
             candidates: Vec::with_capacity(gate.loudness_db.len()),

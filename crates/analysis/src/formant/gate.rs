@@ -30,7 +30,8 @@ pub(super) struct GateBuilder {
     len: usize,
     loudness_db: Vec<f32>,
     wants_dc: bool,
-    /// The mean's eight partial sums (sample `k` in lane `k % 8`), as [`mean`] adds them.
+    /// The mean's eight partial sums (sample `k` in lane `k % 8`, the last incomplete group of
+    /// eight added apart), in the order a whole-signal sum in eight lanes adds them.
     lanes: [f64; 8],
     /// Samples not yet in `lanes`: the last incomplete group of eight.
     pending: [f32; 8],

@@ -133,7 +133,6 @@ impl Polyphase {
 
     /// Writes output samples `from..from + out.len()` of input `x`.
     pub fn fill(&self, x: Span, from: usize, out: &mut [f32]) {
-        let n = self.taps;
         let pos = from * self.down;
         let (mut i0, mut p) = (pos / self.up, pos % self.up);
         let (step_i, step_p) = (self.down / self.up, self.down % self.up);
@@ -142,13 +141,13 @@ impl Polyphase {
             x.base as isize,
             (x.base + x.samples.len()).min(x.len) as isize,
         );
-        let taps = n as isize;
+        let taps = self.taps as isize;
         for o in out.iter_mut() {
-            let h = &self.coefs[p * n..(p + 1) * n];
+            let h = &self.coefs[p * self.taps..(p + 1) * self.taps];
             let start = i0 as isize + self.offset;
             *o = if start >= lo && start + taps <= hi {
                 let k = (start - lo) as usize;
-                dot32(h, &x.samples[k..k + n])
+                dot32(h, &x.samples[k..k + self.taps])
             } else {
                 h.iter()
                     .enumerate()
