@@ -161,7 +161,10 @@ pub fn analyze_detailed(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Anal
         _ => None,
     };
     if opts.normalise_level {
-        recognize::normalise_level(&mut audio.samples);
+        // In place: the samples are owned, so no step copies them.
+        let mut samples = std::borrow::Cow::Owned(std::mem::take(&mut audio.samples));
+        recognize::normalise_level(&mut samples);
+        audio.samples = samples.into_owned();
     }
     let acoustic = analyze_acoustic(
         &audio,

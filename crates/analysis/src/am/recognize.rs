@@ -14,26 +14,21 @@ use super::model::AcousticModel;
 use super::phoneloop::{LoopOptions, decode_features};
 use crate::Result;
 use crate::audio::Audio;
+use std::borrow::Cow;
 
 /// The model's features for `audio` after level normalisation and resampling to the model's
 /// rate.
 /// `vtln` warps the front end to the voice ([`super::vtln`]); off, the features are Julius's.
 pub fn features(model: &AcousticModel, audio: &Audio, vtln: bool) -> Result<Features> {
     let rate = model.conditions.sample_rate;
-    // Audio at the model's rate and level already (the pipeline normalises it first) is used
-    // as it is: no copy of the whole signal.
-    let samples: std::borrow::Cow<'_, [f32]> =
-        if audio.sample_rate == rate && level_is_standard(&audio.samples) {
-            std::borrow::Cow::Borrowed(&audio.samples)
-        } else {
-            let mut a = if audio.sample_rate == rate {
-                audio.samples.clone()
-            } else {
-                audio.resampled(rate)?.samples
-            };
-            normalise_level(&mut a);
-            std::borrow::Cow::Owned(a)
-        };
+    // Audio at the model's rate is borrowed and copied only if its level changes: audio the
+    // pipeline already normalised is read in place, with no copy of the whole signal.
+    let mut samples = if audio.sample_rate == rate {
+        Cow::Borrowed(&audio.samples[..])
+    } else {
+        Cow::Owned(audio.resampled(rate)?.samples)
+    };
+    normalise_level(&mut samples);
 
     let warp = if vtln {
         super::vtln::estimate(model, &samples)?
@@ -46,41 +41,24 @@ pub fn features(model: &AcousticModel, audio: &Audio, vtln: bool) -> Result<Feat
         .batch(&samples))
 }
 
-/// Removes a DC offset (the signal's mean, when above −60 dBFS) and brings the speech to the standard level
-/// ([`mfcc::level_gain`]). Idempotent: audio already normalised is left as it is. Clipping is not
-/// a concern: the analyses work on the float values.
-pub fn normalise_level(samples: &mut [f32]) {
+/// Removes a DC offset (the signal's mean, when above −60 dBFS) and brings the speech to the
+/// standard level ([`mfcc::level_gain`]). Idempotent: audio already normalised is left as it is,
+/// and borrowed samples are copied only when a step changes them. Clipping is not a concern:
+/// the analyses work on the float values.
+pub fn normalise_level(samples: &mut Cow<'_, [f32]>) {
     if samples.is_empty() {
         return;
     }
-    let mean = mean(samples);
-    if offset_matters(mean) {
-        samples.iter_mut().for_each(|s| *s -= mean);
+    let mean = (samples.iter().map(|s| f64::from(*s)).sum::<f64>() / samples.len() as f64) as f32;
+    // Only an offset that matters (above −60 dBFS) is taken out: below that the front end's
+    // per-frame pre-emphasis removes it anyway, and Julius's features stay exactly Julius's.
+    if mean.abs() > 1e-3 {
+        samples.to_mut().iter_mut().for_each(|s| *s -= mean);
     }
     let gain = mfcc::level_gain(samples);
-    if gain_matters(gain) {
-        samples.iter_mut().for_each(|s| *s *= gain);
+    if (gain - 1.0).abs() > 1e-4 {
+        samples.to_mut().iter_mut().for_each(|s| *s *= gain);
     }
-}
-
-/// Whether [`normalise_level`] would leave `samples` as they are.
-fn level_is_standard(samples: &[f32]) -> bool {
-    samples.is_empty()
-        || !(offset_matters(mean(samples)) || gain_matters(mfcc::level_gain(samples)))
-}
-
-fn mean(samples: &[f32]) -> f32 {
-    (samples.iter().map(|s| f64::from(*s)).sum::<f64>() / samples.len() as f64) as f32
-}
-
-/// Only an offset that matters (above −60 dBFS) is taken out: below that the front end's
-/// per-frame pre-emphasis removes it anyway, and Julius's features stay exactly Julius's.
-fn offset_matters(mean: f32) -> bool {
-    mean.abs() > 1e-3
-}
-
-fn gain_matters(gain: f32) -> bool {
-    (gain - 1.0).abs() > 1e-4
 }
 
 /// The transcript's words as the aligner takes them.
