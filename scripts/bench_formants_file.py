@@ -11,19 +11,21 @@ Without WAV, 60 s made from the bundled corpus sentences (tests/corpus/wav). Nee
 import argparse, glob, os, statistics, subprocess, sys, tempfile, time, wave
 
 
-def sixty_seconds(path):
-    files = sorted(glob.glob(os.path.join(os.path.dirname(__file__), "..", "tests", "corpus", "wav", "spk*_s*.wav")))
+def speech(path, seconds=60):
+    """At least `seconds` of the bundled corpus sentences (16 kHz mono) into a WAV at `path`;
+    returns its length in seconds. `scripts/bench_memory.py` uses it too."""
+    files = sorted(glob.glob(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "corpus", "wav", "spk*_s*.wav")))
     out = wave.open(path, "wb")
     out.setnchannels(1), out.setsampwidth(2), out.setframerate(16000)
     n = 0
-    while n < 60 * 16000:
+    while n < seconds * 16000:
         for f in files:
             w = wave.open(f)
             if w.getframerate() != 16000 or w.getnchannels() != 1:
                 continue
             out.writeframes(w.readframes(w.getnframes()))
             n += w.getnframes()
-            if n >= 60 * 16000:
+            if n >= seconds * 16000:
                 break
     out.close()
     return n / 16000
@@ -42,7 +44,7 @@ def main():
     import parselmouth
     tmp = tempfile.mkdtemp()
     wav = a.wav or os.path.join(tmp, "speech60.wav")
-    dur = sixty_seconds(wav) if not a.wav else wave.open(wav).getnframes() / wave.open(wav).getframerate()
+    dur = speech(wav) if not a.wav else wave.open(wav).getnframes() / wave.open(wav).getframerate()
     ours, praat, ours_cpu, praat_cpu = [], [], [], []
     for _ in range(a.runs):
         t = time.perf_counter()

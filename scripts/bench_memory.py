@@ -8,26 +8,9 @@ report Python's own resident set as its peak).
 
 Needs a release build (`cargo build --release`) and /usr/bin/time (Debian: `apt install time`).
 """
-import argparse, glob, os, statistics, subprocess, sys, tempfile, time, wave
+import argparse, os, statistics, subprocess, sys, tempfile, time
 
-
-def speech(path, seconds):
-    here = os.path.dirname(os.path.abspath(__file__))
-    files = sorted(glob.glob(os.path.join(here, "..", "tests", "corpus", "wav", "spk*_s*.wav")))
-    out = wave.open(path, "wb")
-    out.setnchannels(1), out.setsampwidth(2), out.setframerate(16000)
-    n = 0
-    while n < seconds * 16000:
-        for f in files:
-            w = wave.open(f)
-            if w.getframerate() != 16000 or w.getnchannels() != 1:
-                continue
-            out.writeframes(w.readframes(w.getnframes()))
-            n += w.getnframes()
-            if n >= seconds * 16000:
-                break
-    out.close()
-    return n / 16000
+from bench_formants_file import speech  # the same 16 kHz speech, from the corpus sentences
 
 
 def run(cmd):
