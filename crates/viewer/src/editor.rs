@@ -43,16 +43,17 @@ impl<'a> Editor<'a> {
 
     /// [`Self::commit`] for a value dragged frame by frame: while the pointer is held and the
     /// last undo step is this same change, the step grows instead of a new one per frame.
+    /// Returns what it did and whether it made a new undo step.
     pub fn commit_merged(
         &mut self,
         label: &str,
         before: Project,
         pointer_held: bool,
-    ) -> Option<Applied> {
+    ) -> Option<(Applied, bool)> {
         if pointer_held && self.history.undo_label() == Some(label) {
-            return Some(self.follow());
+            return Some((self.follow(), false));
         }
-        self.commit(label, before)
+        self.commit(label, before).map(|applied| (applied, true))
     }
 
     /// Undoes the latest change: its label and what it did.
@@ -127,7 +128,8 @@ mod tests {
         for frame in 0..10 {
             let before = ed.doc.project.clone();
             ed.doc.project.settings.speed = 1.0 + 0.05 * f64::from(frame + 1);
-            ed.commit_merged("Speed", before, true);
+            let new_step = ed.commit_merged("Speed", before, true).map(|(_, n)| n);
+            assert_eq!(new_step, Some(frame == 0), "frame {frame}");
         }
         // The pointer is let go: the next drag is a step of its own.
         let before = ed.doc.project.clone();

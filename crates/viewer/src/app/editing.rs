@@ -204,10 +204,10 @@ impl ViewerApp {
 
     /// Numeric entry changes a value every frame of a drag: one undo step for the whole drag.
     pub(crate) fn commit_merged(&mut self, label: &str, before: Project, pointer_held: bool) {
-        let merged = pointer_held && self.history.undo_label() == Some(label);
-        if let Some(applied) = self.editor().commit_merged(label, before, pointer_held) {
+        if let Some((applied, new_step)) = self.editor().commit_merged(label, before, pointer_held)
+        {
             self.follow(applied);
-            if !merged {
+            if new_step {
                 self.info(label);
             }
         }
