@@ -43,7 +43,7 @@
 //! is an [`Error::Model`] naming the file; nothing here panics on bad input.
 
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 use super::model::{
     AcousticModel, AnalysisConditions, Gaussian, Hmm, ParamKind, State, Transitions,
@@ -500,21 +500,31 @@ fn read_pdf(
 }
 
 /// Builds a state from a stored pdf, dropping components without a Gaussian (Julius skips them).
+/// States of one codebook share its Gaussians (`shared`, filled on first use).
 fn build_state(
     name: Option<String>,
     pdf: &RawPdf,
     gaussians: &[Gaussian],
     codebooks: &[Vec<Option<usize>>],
+    shared: &mut [Option<Arc<[Gaussian]>>],
     what: &dyn Fn() -> String,
 ) -> Res<State> {
     let (dens, weights): (&[Option<usize>], &[f32]) = match pdf {
         RawPdf::Mix { dens, weights } => (dens, weights),
         RawPdf::Tied { codebook, weights } => (&codebooks[*codebook], weights),
     };
+    let present = || dens.iter().flatten().map(|&d| gaussians[d].clone());
+    let mixtures: Arc<[Gaussian]> = match pdf {
+        RawPdf::Mix { .. } => present().collect(),
+        RawPdf::Tied { codebook, .. } => shared[*codebook]
+            .get_or_insert_with(|| present().collect())
+            .clone(),
+    };
     let mut log_weights = Vec::with_capacity(dens.len());
-    let mut mixtures = Vec::with_capacity(dens.len());
     for (k, (d, &w)) in dens.iter().zip(weights).enumerate() {
-        let Some(d) = d else { continue };
+        if d.is_none() {
+            continue;
+        }
         if w > 1e-3 {
             return Err(format!(
                 "{}: mixture {k} has log weight {w} > 0 (weight above 1)",
@@ -526,7 +536,6 @@ fn build_state(
         } else {
             w
         });
-        mixtures.push(gaussians[*d].clone());
     }
     if mixtures.is_empty() {
         return Err(format!("{} has no Gaussian", what()));
@@ -789,6 +798,7 @@ fn parse(bytes: &[u8]) -> Res<AcousticModel> {
     // States.
     let n_states = cur.count(if mpdf_macro { 5 } else { 7 }, "states")?;
     let mut states = Vec::with_capacity(n_states);
+    let mut shared = vec![None; codebooks.len()];
     for s in 0..n_states {
         let what = || format!("state {s}");
         let name = cur.name(&what)?;
@@ -800,10 +810,10 @@ fn parse(bytes: &[u8]) -> Res<AcousticModel> {
                     pdfs.len()
                 ));
             };
-            build_state(name, pdf, &gaussians, &codebooks, &what)?
+            build_state(name, pdf, &gaussians, &codebooks, &mut shared, &what)?
         } else {
             let pdf = read_pdf(&mut cur, &what, n_dens, &codebooks, tied)?;
-            build_state(name, &pdf, &gaussians, &codebooks, &what)?
+            build_state(name, &pdf, &gaussians, &codebooks, &mut shared, &what)?
         };
         states.push(state);
     }

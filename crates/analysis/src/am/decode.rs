@@ -9,7 +9,7 @@
 //! frame.
 
 use super::model::{AcousticModel, Hmm};
-use super::packed::PackedModel;
+use super::packed::{LikelihoodCache, PackedModel};
 
 /// One phone instance in a decoding network.
 #[derive(Debug, Clone, PartialEq)]
@@ -67,39 +67,6 @@ struct Hist {
 }
 
 const NO_HIST: u32 = u32::MAX;
-
-/// Per-frame cache of state log-likelihoods.
-pub struct LikelihoodCache<'m> {
-    model: &'m PackedModel,
-    values: Vec<f32>,
-    stamp: Vec<u32>,
-    frame: u32,
-}
-
-impl<'m> LikelihoodCache<'m> {
-    pub fn new(model: &'m PackedModel) -> Self {
-        Self {
-            model,
-            values: vec![0.0; model.len()],
-            stamp: vec![u32::MAX; model.len()],
-            frame: 0,
-        }
-    }
-
-    /// Starts a new frame (values computed for the previous one are forgotten).
-    pub fn next_frame(&mut self, t: usize) {
-        self.frame = t as u32;
-    }
-
-    /// ln b_state(x) for this frame's `x`.
-    pub fn get(&mut self, state: usize, x: &[f32]) -> f32 {
-        if self.stamp[state] != self.frame {
-            self.values[state] = self.model.log_likelihood(state, x);
-            self.stamp[state] = self.frame;
-        }
-        self.values[state]
-    }
-}
 
 /// Decodes `frames` (row-major, `dim` values each) through `net`. `None` when no path reaches a
 /// final node (the beam pruned every one, or the network cannot cover this many frames).
@@ -433,7 +400,7 @@ fn compact(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::am::model::{AnalysisConditions, Gaussian, State, Transitions};
 
@@ -448,7 +415,7 @@ mod tests {
         let st = |m: f32| State {
             name: None,
             log_weights: vec![0.0],
-            mixtures: vec![g(m)],
+            mixtures: vec![g(m)].into(),
         };
         let ninf = f32::NEG_INFINITY;
         let one = |stay: f32| Transitions {

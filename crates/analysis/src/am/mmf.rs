@@ -665,7 +665,7 @@ impl<'a> Parser<'a> {
         Ok(State {
             name,
             log_weights,
-            mixtures,
+            mixtures: mixtures.into(),
         })
     }
 

@@ -3,6 +3,8 @@
 //! [`super::binhmm`] (Julius binary) or [`super::mmf`] (HTK ASCII); used by the aligner and the
 //! phone-loop decoder.
 
+use std::sync::Arc;
+
 /// HTK parameter kind: a base type and its qualifiers (`MFCC_E_N_D_Z` = MFCC, energy, absolute
 /// energy suppressed, deltas, cepstral mean removed).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -108,12 +110,13 @@ pub struct Gaussian {
     pub gconst: f32,
 }
 
-/// An emitting state: a weighted mixture of Gaussians (weights as natural logs).
+/// An emitting state: a weighted mixture of Gaussians (weights as natural logs). States of a
+/// tied-mixture model share one set of Gaussians (their codebook) and differ in their weights.
 #[derive(Debug, Clone, PartialEq)]
 pub struct State {
     pub name: Option<String>,
     pub log_weights: Vec<f32>,
-    pub mixtures: Vec<Gaussian>,
+    pub mixtures: Arc<[Gaussian]>,
 }
 
 impl State {
