@@ -1,5 +1,6 @@
 //! Speed of the acoustic-model paths on 60 s of speech, one core: the front end, the voice's
-//! warp search, forced alignment of the transcript, and the phone loop (median of 5 runs).
+//! warp search, forced alignment of the transcript, and the phone loop with and without its
+//! triphone second opinion on the vowels (median of 5 runs).
 //!
 //! `cargo run --release -p kuchipaku-analysis --example bench_am`
 //!
@@ -9,7 +10,7 @@
 
 use kuchipaku_analysis::am::aligner::{AlignOptions, align_features};
 use kuchipaku_analysis::am::phoneloop::{LoopOptions, decode_features};
-use kuchipaku_analysis::am::{binhmm, kana, recognize, vtln};
+use kuchipaku_analysis::am::{binhmm, kana, recognize, triphone, vtln};
 use kuchipaku_analysis::audio::{Audio, read_audio};
 use std::path::Path;
 use std::time::Instant;
@@ -75,6 +76,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         )
     });
     let al = al?;
+    // The triphones are parsed once per process, before anything is timed.
+    triphone::bundled()?;
     let (t_loop, lp) = median_time(|| {
         decode_features(
             model,
@@ -86,6 +89,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         )
     });
     let lp = lp?;
+    let (t_search, r) = median_time(|| {
+        let opts = LoopOptions {
+            relabel: false,
+            ..LoopOptions::default()
+        };
+        decode_features(model, &feats.data, feats.dim, secs, &opts, "bench")
+    });
+    r?;
+    let (t_load, r) = median_time(|| {
+        let m = binhmm::read_binhmm(
+            include_bytes!("../../../assets/models/hmmdefs_ptm_gid.binhmm"),
+            Path::new("bench"),
+        )?;
+        triphone::HmmList::parse(
+            include_str!("../../../assets/models/logicalTri"),
+            &m,
+            Path::new("bench"),
+        )
+    });
+    r?;
     let (t_all_align, r) =
         median_time(|| recognize::align(model, &audio, &tr, &AlignOptions::default(), "bench"));
     r?;
@@ -103,11 +126,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ("front end (MFCC, deltas, CMN)", t_front),
         ("warp search (VTLN)", t_warp),
         ("forced alignment (search + fit check)", t_align),
-        ("phone loop (search)", t_loop),
+        ("phone loop (search alone)", t_search),
+        ("phone loop (search + triphone vowels)", t_loop),
         ("align: audio → phones, all steps", t_all_align),
         ("phone loop: audio → phones, all steps", t_all_loop),
     ] {
         println!("| {name} | {t:.3} | {:.0}× |", secs / t);
     }
+    println!("| reading the triphones (once a process) | {t_load:.3} | |");
     Ok(())
 }

@@ -1,5 +1,5 @@
 //! kuchipaku's own Japanese acoustic model: the Julius segmentation kit's speaker-independent
-//! monophone HMMs (MIT), read from Julius's binary format or HTK's ASCII MMF, with the front end
+//! monophone and triphone HMMs (MIT), read from Julius's binary format or HTK's ASCII MMF, with the front end
 //! they were trained on, a kana transcript → phones converter, forced alignment and a phone-loop
 //! decoder for audio without a transcript.
 //!
@@ -15,6 +15,8 @@
 //! | [`recognize`] | audio → level-normalised features → aligned or recognised phones |
 //! | [`vtln`] | vocal-tract-length normalisation: the voice's warp factor by maximum likelihood |
 //! | [`phoneloop`] | phones from audio alone: a loop of every phone under Japanese syllable rules |
+//! | [`triphone`] | context-dependent models: the logical → physical triphone list, the bundled triphones |
+//! | [`relabel`] | the phone loop's vowels re-chosen by the triphones in their decoded context |
 
 pub mod aligner;
 pub mod binhmm;
@@ -26,6 +28,8 @@ pub mod model;
 pub mod packed;
 pub mod phoneloop;
 pub mod recognize;
+pub mod relabel;
+pub mod triphone;
 pub mod vtln;
 
 use crate::Result;

@@ -12,6 +12,7 @@ use kuchipaku_analysis::align::{Alignment, boundary_differences, read_alignment}
 use kuchipaku_analysis::am::aligner::{AlignOptions, align_features};
 use kuchipaku_analysis::am::{binhmm, kana, recognize};
 use kuchipaku_analysis::audio::{Audio, read_audio};
+use kuchipaku_analysis::calibration::Calibration;
 use kuchipaku_analysis::pipeline::{AnalyzeOptions, TranscriptText, analyze};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -159,17 +160,59 @@ fn audio_alone_without_calibration_every_dev_speaker() {
     for (spk, acc) in &by {
         println!("audio alone, {spk}: {}", acc.show());
     }
-    // README: spk0 90.9, spk1 90.1, spk2 85.2, spk3 91.2 % right vowels.
+    // README: spk0 93.2, spk1 90.9, spk2 88.5, spk3 92.8 % right vowels.
     for (spk, v) in [
-        ("spk0", 88.9),
-        ("spk1", 88.1),
-        ("spk2", 85.0),
-        ("spk3", 89.2),
+        ("spk0", 91.2),
+        ("spk1", 88.9),
+        ("spk2", 86.5),
+        ("spk3", 90.8),
     ] {
         let a = by[spk];
         assert!(a.vowel() >= v, "{spk}: {}", a.show());
         assert!(a.closure() >= 86.9, "{spk}: {}", a.show());
         assert!(a.false_closed() <= 4.0, "{spk}: {}", a.show());
+    }
+}
+
+/// Audio alone with each speaker's five-vowel calibration: the phone loop's timing and closures
+/// with the calibrated spectrum's vowels (README: 94.2 %, spk0–3 96.4 / 93.8 / 91.1 / 95.1 %),
+/// at least as good as the calibrated spectral path alone (89.9 %).
+#[test]
+fn audio_alone_with_a_calibration_fuses_the_spectrum() {
+    let c = corpus();
+    let calib: BTreeMap<String, Calibration> = ["spk0", "spk1", "spk2", "spk3"]
+        .into_iter()
+        .map(|spk| {
+            let v = |x: &str| c.join(format!("calib/{spk}_vowel_{x}.wav"));
+            let cal = Calibration::from_recordings([&v("a"), &v("i"), &v("u"), &v("e"), &v("o")])
+                .expect("calibration");
+            (spk.to_string(), cal)
+        })
+        .collect();
+    let by = score_set(&c.join("wav"), &c.join("truth"), 100.0, |wav| {
+        let spk = stem(wav).split('_').next().unwrap_or("").to_string();
+        AnalyzeOptions {
+            calibration: Some(calib[&spk].clone()),
+            ..opts100()
+        }
+    });
+    for (spk, acc) in &by {
+        println!("calibrated, {spk}: {}", acc.show());
+    }
+    let all = by["all"];
+    assert!(all.vowel() >= 92.2, "{}", all.show());
+    assert!(
+        all.closure() >= 88.3 && all.false_closed() <= 4.0,
+        "{}",
+        all.show()
+    );
+    for (spk, v) in [
+        ("spk0", 94.4),
+        ("spk1", 91.8),
+        ("spk2", 89.1),
+        ("spk3", 93.1),
+    ] {
+        assert!(by[spk].vowel() >= v, "{spk}: {}", by[spk].show());
     }
 }
 
@@ -179,8 +222,8 @@ fn audio_alone_real_voices() {
     let root = corpus().join("../realvoice");
     let mut sets = Vec::new();
     for (set, vowel, closure, closed) in [
-        ("pdaa_powerlaw", 92.0, Some(88.0), 3.4),
-        ("commonvoice_ja", 72.7, Some(78.0), 11.8),
+        ("pdaa_powerlaw", 93.1, Some(88.0), 3.4),
+        ("commonvoice_ja", 76.5, Some(78.0), 11.8),
         ("world_vaiueo", 98.0, None, 4.5),
     ] {
         let d = root.join(set);

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use kuchipaku_analysis::Error;
 use kuchipaku_analysis::am::model::{AcousticModel, ParamKind};
-use kuchipaku_analysis::am::{binhmm, mmf};
+use kuchipaku_analysis::am::{binhmm, mmf, triphone};
 use proptest::prelude::*;
 
 const PHONES: &str = "N a a: b by ch d dy e e: f g gy h hy i i: j k ky m my n ny o o: p py q r ry s sh silB silE sp t ts u u: w y z";
@@ -77,7 +77,7 @@ fn bundled_model_summary() {
         let w: f32 = st.log_weights.iter().map(|l| l.exp()).sum();
         // HTK floors small weights: the sums are 0.9984 to 1.00002.
         assert!((w - 1.0).abs() < 2e-3, "state {s}: {w}");
-        for g in &st.mixtures {
+        for g in st.mixtures.iter() {
             // The stored gconst agrees with the variances.
             let want = -0.5
                 * (25.0 * (2.0 * std::f64::consts::PI).ln()
@@ -170,7 +170,7 @@ fn assert_models_close(a: &AcousticModel, b: &AcousticModel) {
         for (p, q) in x.log_weights.iter().zip(&y.log_weights) {
             assert!(close(*p, *q), "state {s}: {p} vs {q}");
         }
-        for (g, h) in x.mixtures.iter().zip(&y.mixtures) {
+        for (g, h) in x.mixtures.iter().zip(y.mixtures.iter()) {
             assert!(close(g.gconst, h.gconst), "state {s}");
             for (p, q) in g
                 .mean
@@ -601,8 +601,50 @@ fn synthetic_bad_values() {
     assert!(e.contains("sums to 1.4"), "{e}");
 }
 
+/// The triphones read from files as a user would bring their own; a missing list names its path.
+#[test]
+fn a_context_model_loads_from_files() {
+    let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/models");
+    let ctx = triphone::ContextModel::load(
+        &assets.join("hmmdefs_ptm_gid.binhmm"),
+        &assets.join("logicalTri"),
+    )
+    .expect("triphones");
+    assert_eq!(&ctx, triphone::bundled().expect("bundled"));
+    let e =
+        triphone::ContextModel::load(&assets.join("hmmdefs_ptm_gid.binhmm"), Path::new("no/list"))
+            .unwrap_err()
+            .to_string();
+    assert!(e.contains("no/list"), "{e}");
+}
+
+/// The bundled list's first lines, mutated.
+fn list_head() -> &'static str {
+    let t = include_str!("../../../assets/models/logicalTri");
+    let end = t.match_indices('\n').nth(300).map_or(t.len(), |(i, _)| i);
+    &t[..end]
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
+
+    #[test]
+    fn mutated_hmm_lists_never_panic(
+        edits in proptest::collection::vec((any::<usize>(), any::<char>()), 1..8),
+        probe in "[a-zN:+-]{0,12}",
+    ) {
+        let model = &triphone::bundled().expect("bundled").model;
+        let mut t: Vec<char> = list_head().chars().collect();
+        for (at, c) in edits {
+            let at = at % t.len();
+            t[at] = c;
+        }
+        let text: String = t.into_iter().collect();
+        if let Ok(list) = triphone::HmmList::parse(&text, model, Path::new("l")) {
+            let _ = list.get(&probe);
+            let _ = list.resolve(Some(&probe), &probe, Some("a"));
+        }
+    }
 
     #[test]
     fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..512), v2 in any::<bool>()) {

@@ -6,10 +6,14 @@
 //! utterance, `sp` is a pause inside it. Every phone entered pays an insertion penalty, which
 //! keeps the decoder from splitting vowels into runs of short phones. The result is an ordinary
 //! [`Alignment`](crate::align::Alignment) that the timing model turns into mouth shapes, as it does a real aligner's.
+//!
+//! The loop's vowels then get a second opinion from the bundled triphones
+//! ([`super::relabel`], on by default: [`LoopOptions::relabel`]).
 
 use super::aligner::{AlignedPhone, DEFAULT_OFFSET_MS, PhoneAlignment, boundary_time};
 use super::decode::{Network, Node, SearchOptions, viterbi};
 use super::model::AcousticModel;
+use super::relabel::{Segment, relabel_vowels};
 use crate::{Error, Result};
 
 /// Settings of [`decode_features`].
@@ -25,6 +29,10 @@ pub struct LoopOptions {
     pub consonant_penalty: f32,
     /// Time of a boundary at frame `f`: `f · shift + offset_ms` (as the aligner's).
     pub offset_ms: f64,
+    /// Re-choose each vowel by the bundled triphone model in its decoded context
+    /// ([`super::relabel`]; default on). Only where the loop's model has the triphones' front
+    /// end (the bundled monophones do); with another model the loop's vowels stay.
+    pub relabel: bool,
 }
 
 impl Default for LoopOptions {
@@ -35,13 +43,14 @@ impl Default for LoopOptions {
             insertion_penalty: -6.0,
             consonant_penalty: -2.0,
             offset_ms: DEFAULT_OFFSET_MS,
+            relabel: true,
         }
     }
 }
 
 /// What a phone may be followed by.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Kind {
+pub(crate) enum Kind {
     Vowel,
     Consonant,
     Nasal,
@@ -51,7 +60,7 @@ enum Kind {
     End,
 }
 
-fn kind(name: &str) -> Kind {
+pub(crate) fn kind(name: &str) -> Kind {
     match name {
         "silB" => Kind::Begin,
         "silE" => Kind::End,
@@ -156,15 +165,32 @@ pub fn decode_features(
         search.beam *= 4.0;
     };
     let time = |f: usize| boundary_time(f, t_len, shift_s, opts.offset_ms, duration_s);
-    let phones = path
-        .segments
+    let decoded: Vec<_> = path.segments.iter().filter(|s| s.end > s.start).collect();
+    let mut segs: Vec<Segment> = decoded
         .iter()
-        .filter(|s| s.end > s.start)
-        .map(|s| AlignedPhone {
+        .map(|s| Segment {
             phone: model.hmms[net.nodes[s.node].hmm].name.clone(),
+            start: s.start,
+            end: s.end,
+        })
+        .collect();
+    if opts.relabel {
+        let ctx = super::triphone::bundled()?;
+        if ctx.model.conditions == model.conditions {
+            relabel_vowels(ctx, frames, dim, &mut segs);
+        } else {
+            log::info!("{source}: the model's front end is not the triphones'; vowels as decoded");
+        }
+    }
+    let phones = segs
+        .into_iter()
+        .zip(decoded)
+        .map(|(g, s)| AlignedPhone {
+            phone: g.phone,
             start: time(s.start),
             end: time(s.end),
             frames: s.end - s.start,
+            // The loop's own score for the span.
             log_likelihood: s.score,
             misfit_per_frame: 0.0,
         })
