@@ -151,10 +151,6 @@ impl PackedModel {
             .map(move |(k, d)| w.map_or(*d, |w| d + w[k]))
     }
 
-    fn padded(&self, state: usize) -> usize {
-        self.sets[self.states[state].set].groups * GROUP
-    }
-
     /// The best single component from the state's set's densities.
     pub(crate) fn best_term(&self, state: usize, dens: &[f32]) -> f32 {
         self.terms(state, dens).fold(f32::NEG_INFINITY, f32::max)
@@ -176,57 +172,46 @@ impl PackedModel {
         best + sum.ln()
     }
 
-    /// ln p(x | state): log-sum-exp over the mixture.
-    pub fn log_likelihood(&self, state: usize, x: &[f32]) -> f32 {
+    /// `f` of the densities of `set` for `x`, in a buffer on the stack when they fit.
+    fn with_densities<T>(&self, set: usize, x: &[f32], f: impl FnOnce(&[f32]) -> T) -> T {
         let mut dens = [0f32; 4 * GROUP];
         let mut spill = Vec::new();
-        let n = self.padded(state);
+        let n = self.sets[set].groups * GROUP;
         let buf: &mut [f32] = if n <= dens.len() {
             &mut dens[..n]
         } else {
             spill.resize(n, 0.0);
             &mut spill
         };
-        self.set_densities(self.states[state].set, x, buf);
-        self.combine(state, buf)
+        self.set_densities(set, x, buf);
+        f(buf)
+    }
+
+    /// ln p(x | state): log-sum-exp over the mixture.
+    pub fn log_likelihood(&self, state: usize, x: &[f32]) -> f32 {
+        let set = self.states[state].set;
+        self.with_densities(set, x, |d| self.combine(state, d))
     }
 
     /// The best single component of `state` for `x`, max_k (ln w_k + ln N_k(x)).
     pub fn best_component(&self, state: usize, x: &[f32]) -> f32 {
-        let mut dens = [0f32; 4 * GROUP];
-        let mut spill = Vec::new();
-        let n = self.padded(state);
-        let buf: &mut [f32] = if n <= dens.len() {
-            &mut dens[..n]
-        } else {
-            spill.resize(n, 0.0);
-            &mut spill
-        };
-        self.set_densities(self.states[state].set, x, buf);
-        self.best_term(state, buf)
+        let set = self.states[state].set;
+        self.with_densities(set, x, |d| self.best_term(state, d))
     }
 
     /// The best state of any for `x` by its best component (within ln(mixtures) of the best
     /// state's likelihood).
     pub fn best_any(&self, x: &[f32]) -> (usize, f32) {
         let mut best = (0, f32::NEG_INFINITY);
-        let mut dens = [0f32; 4 * GROUP];
-        let mut spill = Vec::new();
         for (i, set) in self.sets.iter().enumerate() {
-            let n = set.groups * GROUP;
-            let buf: &mut [f32] = if n <= dens.len() {
-                &mut dens[..n]
-            } else {
-                spill.resize(n, 0.0);
-                &mut spill
-            };
-            self.set_densities(i, x, buf);
-            for &s in &set.members {
-                let l = self.best_term(s, buf);
-                if l > best.1 {
-                    best = (s, l);
+            self.with_densities(i, x, |dens| {
+                for &s in &set.members {
+                    let l = self.best_term(s, dens);
+                    if l > best.1 {
+                        best = (s, l);
+                    }
                 }
-            }
+            });
         }
         best
     }
