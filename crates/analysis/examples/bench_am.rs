@@ -1,6 +1,6 @@
 //! Speed of the acoustic-model paths on 60 s of speech, one core: the front end, the voice's
 //! warp search, forced alignment of the transcript, and the phone loop with and without its
-//! triphone second opinion on the vowels (median of 5 runs).
+//! triphone second opinion on the vowels and closures (median of 5 runs).
 //!
 //! `cargo run --release -p kuchipaku-analysis --example bench_am`
 //!
@@ -127,7 +127,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ("warp search (VTLN)", t_warp),
         ("forced alignment (search + fit check)", t_align),
         ("phone loop (search alone)", t_search),
-        ("phone loop (search + triphone vowels)", t_loop),
+        (
+            "phone loop (search + the triphones' second opinion)",
+            t_loop,
+        ),
         ("align: audio → phones, all steps", t_all_align),
         ("phone loop: audio → phones, all steps", t_all_loop),
     ] {

@@ -16,7 +16,7 @@
 //! | [`vtln`] | vocal-tract-length normalisation: the voice's warp factor by maximum likelihood |
 //! | [`phoneloop`] | phones from audio alone: a loop of every phone under Japanese syllable rules |
 //! | [`triphone`] | context-dependent models: the logical → physical triphone list, the bundled triphones |
-//! | [`relabel`] | the phone loop's vowels re-chosen by the triphones in their decoded context |
+//! | [`relabel`] | the phone loop's vowels and closures re-chosen by the triphones in their decoded context |
 
 pub mod aligner;
 pub mod binhmm;

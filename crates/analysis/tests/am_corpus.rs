@@ -169,7 +169,8 @@ fn audio_alone_without_calibration_every_dev_speaker() {
     ] {
         let a = by[spk];
         assert!(a.vowel() >= v, "{spk}: {}", a.show());
-        assert!(a.closure() >= 86.9, "{spk}: {}", a.show());
+        // README: closures 92.3 / 90.4 / 93.0 / 91.8 %.
+        assert!(a.closure() >= 88.4, "{spk}: {}", a.show());
         assert!(a.false_closed() <= 4.0, "{spk}: {}", a.show());
     }
 }
@@ -202,7 +203,7 @@ fn audio_alone_with_a_calibration_fuses_the_spectrum() {
     let all = by["all"];
     assert!(all.vowel() >= 92.2, "{}", all.show());
     assert!(
-        all.closure() >= 88.3 && all.false_closed() <= 4.0,
+        all.closure() >= 89.9 && all.false_closed() <= 4.0,
         "{}",
         all.show()
     );
@@ -222,7 +223,7 @@ fn audio_alone_real_voices() {
     let root = corpus().join("../realvoice");
     let mut sets = Vec::new();
     for (set, vowel, closure, closed) in [
-        ("pdaa_powerlaw", 93.1, Some(88.0), 3.4),
+        ("pdaa_powerlaw", 93.0, Some(93.3), 3.4),
         ("commonvoice_ja", 76.5, Some(78.0), 11.8),
         ("world_vaiueo", 98.0, None, 4.5),
     ] {

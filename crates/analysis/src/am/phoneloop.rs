@@ -7,13 +7,13 @@
 //! keeps the decoder from splitting vowels into runs of short phones. The result is an ordinary
 //! [`Alignment`](crate::align::Alignment) that the timing model turns into mouth shapes, as it does a real aligner's.
 //!
-//! The loop's vowels then get a second opinion from the bundled triphones
+//! The loop's vowels and closures then get a second opinion from the bundled triphones
 //! ([`super::relabel`], on by default: [`LoopOptions::relabel`]).
 
 use super::aligner::{AlignedPhone, DEFAULT_OFFSET_MS, PhoneAlignment, boundary_time};
 use super::decode::{Network, Node, SearchOptions, viterbi};
 use super::model::AcousticModel;
-use super::relabel::{Segment, relabel_vowels};
+use super::relabel::{Segment, relabel};
 use crate::{Error, Result};
 
 /// Settings of [`decode_features`].
@@ -29,9 +29,10 @@ pub struct LoopOptions {
     pub consonant_penalty: f32,
     /// Time of a boundary at frame `f`: `f · shift + offset_ms` (as the aligner's).
     pub offset_ms: f64,
-    /// Re-choose each vowel by the bundled triphone model in its decoded context
-    /// ([`super::relabel`]; default on). Only where the loop's model has the triphones' front
-    /// end (the bundled monophones do); with another model the loop's vowels stay.
+    /// Re-choose each vowel, and each consonant that has a lip-closing twin, by the bundled
+    /// triphone model in its decoded context ([`super::relabel`]; default on). Only where the
+    /// loop's model has the triphones' front end (the bundled monophones do); with another model
+    /// the loop's phones stay.
     pub relabel: bool,
 }
 
@@ -177,9 +178,9 @@ pub fn decode_features(
     if opts.relabel {
         let ctx = super::triphone::bundled()?;
         if ctx.model.conditions == model.conditions {
-            relabel_vowels(ctx, frames, dim, &mut segs);
+            relabel(ctx, frames, dim, &mut segs);
         } else {
-            log::info!("{source}: the model's front end is not the triphones'; vowels as decoded");
+            log::info!("{source}: the model's front end is not the triphones'; phones as decoded");
         }
     }
     let phones = segs

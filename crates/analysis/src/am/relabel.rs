@@ -1,16 +1,22 @@
-//! A second opinion on the phone loop's vowels from context-dependent models.
+//! A second opinion on the phone loop's vowels and lip closures from context-dependent models.
 //!
-//! The loop's monophones score a vowel the same whatever surrounds it; real speech colours every
-//! vowel by its neighbours (an /a/ after /k/ is not an /a/ before /m/). [`relabel_vowels`] keeps
-//! the loop's segmentation and, left to right, gives each vowel the candidate (every vowel, short
-//! and long) whose triphone in its context, together with the neighbours' triphones in the
-//! contexts that candidate gives them, best explains the frames of the three phones (the loop's
-//! own choice keeps a small head start, [`LOOP_PRIOR`]). It costs a
-//! few Viterbi passes over short spans per vowel, against a triphone loop's search over every
-//! phone in every context.
+//! The loop's monophones score a phone the same whatever surrounds it; real speech colours every
+//! phone by its neighbours (an /a/ after /k/ is not an /a/ before /m/, and where the lips or the
+//! tongue close shows mostly in the neighbouring vowels' transitions). [`relabel`] keeps the
+//! loop's segmentation and, left to right, gives each phone it re-examines the candidate whose
+//! triphone in its context, together with the neighbours' triphones in the contexts that
+//! candidate gives them, best explains the frames of the three phones (the loop's own choice
+//! keeps a small head start, [`LOOP_PRIOR`]). It costs a few Viterbi passes over short spans per
+//! phone, against a triphone loop's search over every phone in every context.
 //!
-//! Only vowels are re-chosen: consonants, and with them the closures, stay the loop's (where they
-//! were re-chosen too, the development sets' closure figures moved by up to 6 points, either way).
+//! Re-examined: every vowel (candidates: every vowel, short and long), and every consonant that
+//! has a lip-closing twin of the same manner ([`closing_twin`]: `n` or `m`, `t`/`k` or `p`,
+//! `d`/`g`/`r`/`w`/`z` or `b`), the place being what the monophones confuse and the context
+//! tells. Other consonants, and the closures the loop found, stay. On the development sets,
+//! re-choosing every consonant among all of them moved the closure figures by up to 6 points
+//! either way (commonvoice lost a `my` to `n`), and letting any consonant become a closure put
+//! one speaker's vowel frames closed over 4 %; the twins alone gained closures (corpus 90.3 →
+//! 91.9 %, pdaa 90.0 → 95.3 %) with vowel frames closed unchanged (corpus) or +0.1 (pdaa).
 
 use super::model::AcousticModel;
 use super::packed::PackedModel;
@@ -18,9 +24,9 @@ use super::phoneloop::{Kind, kind};
 use super::triphone::ContextModel;
 use rustc_hash::FxHashMap;
 
-/// The log-likelihood (natural log) a candidate must beat the loop's own vowel by to replace it:
+/// The log-likelihood (natural log) a candidate must beat the loop's own phone by to replace it:
 /// the loop's choice counts as evidence too, and a near tie leaves it alone, so that a small
-/// change in the signal (20 dB more quantisation noise) does not flip vowels either way. Chosen
+/// change in the signal (20 dB more quantisation noise) does not flip phones either way. Chosen
 /// among 0, 2, 5 and 10 on the development sets (corpus, realvoice): 5 kept the gains and the
 /// level test within a point.
 pub const LOOP_PRIOR: f32 = 5.0;
@@ -33,14 +39,29 @@ pub struct Segment {
     pub end: usize,
 }
 
+/// The lip closure of the same manner as a consonant that does not close the lips: what the
+/// loop may have heard in its place.
+pub fn closing_twin(consonant: &str) -> Option<&'static str> {
+    Some(match consonant {
+        "n" => "m",
+        "ny" => "my",
+        "t" | "k" => "p",
+        "ky" => "py",
+        "d" | "g" | "r" | "w" | "z" => "b",
+        "gy" | "ry" => "by",
+        _ => return None,
+    })
+}
+
 /// The phone as a neighbour's context: pauses and the utterance's edges are none.
 fn context(phone: &str) -> Option<&str> {
     (!matches!(kind(phone), Kind::Begin | Kind::End | Kind::Pause)).then_some(phone)
 }
 
-/// Re-chooses each vowel of `segs` (frames of `frames`, `dim` values each, the context model's
-/// front end) by the context model, keeping every boundary.
-pub fn relabel_vowels(ctx: &ContextModel, frames: &[f32], dim: usize, segs: &mut [Segment]) {
+/// Re-chooses each vowel of `segs`, and each consonant that has a [`closing_twin`] (frames of
+/// `frames`, `dim` values each, the context model's front end), by the context model, keeping
+/// every boundary.
+pub fn relabel(ctx: &ContextModel, frames: &[f32], dim: usize, segs: &mut [Segment]) {
     let model = &ctx.model;
     let vowels: Vec<&str> = model
         .hmms
@@ -51,16 +72,28 @@ pub fn relabel_vowels(ctx: &ContextModel, frames: &[f32], dim: usize, segs: &mut
     let packed = PackedModel::new(model);
     let mut scores = Scores::new(&packed, frames, dim);
     for i in 0..segs.len() {
-        if kind(&segs[i].phone) != Kind::Vowel {
-            continue;
-        }
+        let pair: [&str; 2];
+        let candidates: &[&str] = if kind(&segs[i].phone) == Kind::Vowel {
+            &vowels
+        } else {
+            // The loop's consonant by the model's own name for it (the loop's model and this one
+            // share their phone names), and its twin.
+            let own = model.hmm(&segs[i].phone).map(|h| h.name.as_str());
+            match own.zip(closing_twin(&segs[i].phone)) {
+                Some((own, twin)) => {
+                    pair = [own, twin];
+                    &pair
+                }
+                None => continue,
+            }
+        };
         // Nothing before the left neighbour is read again.
         scores.forget_before(i.checked_sub(1).map_or(0, |j| segs[j].start));
         let near = |j: Option<usize>| j.and_then(|j| segs.get(j)).and_then(|s| context(&s.phone));
         let (ll, l) = (near(i.checked_sub(2)), near(i.checked_sub(1)));
         let (r, rr) = (near(Some(i + 1)), near(Some(i + 2)));
         let mut best: Option<(f32, &str)> = None;
-        for &v in &vowels {
+        for &v in candidates {
             let Some(own) = ctx.list.resolve(l, v, r) else {
                 continue;
             };
@@ -194,19 +227,19 @@ mod tests {
     use crate::am::triphone::HmmList;
     use std::path::Path;
 
-    /// Toy phones "x" (1-D mean 0) and "y" (mean 10) as the only "vowels" is not possible (the
-    /// phone kinds are Japanese), so the toy renames them `a` and `i`.
-    fn vowels() -> ContextModel {
+    /// The toy model's phones "x" (1-D mean 0) and "y" (mean 10) under Japanese names (the
+    /// phone kinds are Japanese), with a list of those names.
+    fn toy_as(x: &str, y: &str) -> ContextModel {
         let mut model = toy();
-        model.hmms[0].name = "a".into();
-        model.hmms[1].name = "i".into();
+        model.hmms[0].name = x.into();
+        model.hmms[1].name = y.into();
         let list = HmmList::parse("", &model, Path::new("list")).unwrap();
         ContextModel { model, list }
     }
 
     #[test]
     fn a_vowel_takes_the_model_that_fits_its_frames() {
-        let ctx = vowels();
+        let ctx = toy_as("a", "i");
         // Frames near 10 ("i"), labelled "a" by a first pass; then frames near 0 labelled "a".
         let frames = [9.5, 10.2, 10.1, 0.1, -0.2, 0.3];
         let mut segs = vec![
@@ -221,15 +254,41 @@ mod tests {
                 end: 6,
             },
         ];
-        relabel_vowels(&ctx, &frames, 1, &mut segs);
+        relabel(&ctx, &frames, 1, &mut segs);
         assert_eq!(segs[0].phone, "i");
         assert_eq!(segs[1].phone, "a");
         assert_eq!((segs[0].start, segs[0].end, segs[1].end), (0, 3, 6));
     }
 
     #[test]
+    fn a_consonant_may_become_its_closing_twin_and_a_closure_stays() {
+        let ctx = toy_as("n", "m");
+        // Frames near 10 ("m") decoded as "n", then frames near 0 ("n") decoded as "m".
+        let frames = [9.5, 10.2, 10.1, 0.1, -0.2, 0.3];
+        let mut segs = vec![
+            Segment {
+                phone: "n".into(),
+                start: 0,
+                end: 3,
+            },
+            Segment {
+                phone: "m".into(),
+                start: 3,
+                end: 6,
+            },
+        ];
+        relabel(&ctx, &frames, 1, &mut segs);
+        assert_eq!(segs[0].phone, "m");
+        assert_eq!(segs[1].phone, "m", "a closure the loop found stays");
+        assert_eq!(closing_twin("k"), Some("p"));
+        assert_eq!(closing_twin("gy"), Some("by"));
+        assert_eq!(closing_twin("s"), None);
+        assert_eq!(closing_twin("m"), None);
+    }
+
+    #[test]
     fn the_score_tables_are_swept_without_changing_a_score() {
-        let ctx = vowels();
+        let ctx = toy_as("a", "i");
         let packed = PackedModel::new(&ctx.model);
         let frames: Vec<f32> = (0..40_000).map(|t| (t % 7) as f32).collect();
         let mut s = Scores::new(&packed, &frames, 1);
