@@ -633,7 +633,7 @@ proptest! {
         edits in proptest::collection::vec((any::<usize>(), any::<char>()), 1..8),
         probe in "[a-zN:+-]{0,12}",
     ) {
-        let model = &triphone::bundled().expect("bundled").model;
+        let model = triphone::bundled().expect("bundled").model();
         let mut t: Vec<char> = list_head().chars().collect();
         for (at, c) in edits {
             let at = at % t.len();

@@ -313,9 +313,9 @@ mod tests {
     /// the cache) and keep their own weights.
     #[test]
     fn shared_codebooks_give_each_state_its_own_likelihood() {
-        let model = &crate::am::triphone::bundled()
+        let model = crate::am::triphone::bundled()
             .expect("bundled triphones")
-            .model;
+            .model();
         let packed = PackedModel::new(model);
         assert!(packed.sets.len() < model.states.len() / 10);
         let mut cache = LikelihoodCache::new(&packed);

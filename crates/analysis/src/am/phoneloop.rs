@@ -177,7 +177,7 @@ pub fn decode_features(
         .collect();
     if opts.relabel {
         let ctx = super::triphone::bundled()?;
-        if ctx.model.conditions == model.conditions {
+        if ctx.model().conditions == model.conditions {
             relabel(ctx, frames, dim, &mut segs);
         } else {
             log::info!("{source}: the model's front end is not the triphones'; phones as decoded");

@@ -62,15 +62,14 @@ fn context(phone: &str) -> Option<&str> {
 /// `frames`, `dim` values each, the context model's front end), by the context model, keeping
 /// every boundary.
 pub fn relabel(ctx: &ContextModel, frames: &[f32], dim: usize, segs: &mut [Segment]) {
-    let model = &ctx.model;
+    let (model, list) = (ctx.model(), ctx.list());
     let vowels: Vec<&str> = model
         .hmms
         .iter()
         .map(|h| h.name.as_str())
         .filter(|n| kind(n) == Kind::Vowel)
         .collect();
-    let packed = PackedModel::new(model);
-    let mut scores = Scores::new(&packed, frames, dim);
+    let mut scores = Scores::new(ctx.packed(), frames, dim);
     for i in 0..segs.len() {
         let pair: [&str; 2];
         let candidates: &[&str] = if kind(&segs[i].phone) == Kind::Vowel {
@@ -94,15 +93,15 @@ pub fn relabel(ctx: &ContextModel, frames: &[f32], dim: usize, segs: &mut [Segme
         let (r, rr) = (near(Some(i + 1)), near(Some(i + 2)));
         let mut best: Option<(f32, &str)> = None;
         for &v in candidates {
-            let Some(own) = ctx.list.resolve(l, v, r) else {
+            let Some(own) = list.resolve(l, v, r) else {
                 continue;
             };
             let mut total = scores.span(model, own, segs[i].start, segs[i].end);
             // The neighbours in the context this candidate gives them.
-            if let Some(h) = l.and_then(|lp| ctx.list.resolve(ll, lp, Some(v))) {
+            if let Some(h) = l.and_then(|lp| list.resolve(ll, lp, Some(v))) {
                 total += scores.span(model, h, segs[i - 1].start, segs[i - 1].end);
             }
-            if let Some(h) = r.and_then(|rp| ctx.list.resolve(Some(v), rp, rr)) {
+            if let Some(h) = r.and_then(|rp| list.resolve(Some(v), rp, rr)) {
                 total += scores.span(model, h, segs[i + 1].start, segs[i + 1].end);
             }
             if v == segs[i].phone {
@@ -234,7 +233,7 @@ mod tests {
         model.hmms[0].name = x.into();
         model.hmms[1].name = y.into();
         let list = HmmList::parse("", &model, Path::new("list")).unwrap();
-        ContextModel { model, list }
+        ContextModel::new(model, list)
     }
 
     #[test]
@@ -289,16 +288,16 @@ mod tests {
     #[test]
     fn the_score_tables_are_swept_without_changing_a_score() {
         let ctx = toy_as("a", "i");
-        let packed = PackedModel::new(&ctx.model);
+        let packed = ctx.packed();
         let frames: Vec<f32> = (0..40_000).map(|t| (t % 7) as f32).collect();
-        let mut s = Scores::new(&packed, &frames, 1);
-        let first = s.span(&ctx.model, 0, 10, 20);
+        let mut s = Scores::new(packed, &frames, 1);
+        let first = s.span(ctx.model(), 0, 10, 20);
         for t in (0..39_000).step_by(3) {
-            s.span(&ctx.model, 1, t, t + 3);
+            s.span(ctx.model(), 1, t, t + 3);
             s.forget_before(t);
         }
         assert!(s.states.len() + s.sets.len() + s.spans.len() < 1 << 16);
         assert!(!s.spans.contains_key(&(0, 10, 20)));
-        assert_eq!(s.span(&ctx.model, 0, 10, 20), first);
+        assert_eq!(s.span(ctx.model(), 0, 10, 20), first);
     }
 }

@@ -5,6 +5,7 @@
 
 use super::binhmm;
 use super::model::AcousticModel;
+use super::packed::PackedModel;
 use crate::{Error, Result};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -102,14 +103,44 @@ impl HmmList {
     }
 }
 
-/// A context-dependent model set and its logical → physical list.
-#[derive(Debug, Clone, PartialEq)]
+/// A context-dependent model set and its logical → physical list, with its Gaussians packed
+/// once for scoring ([`super::relabel`] runs on every file).
+#[derive(Debug, Clone)]
 pub struct ContextModel {
-    pub model: AcousticModel,
-    pub list: HmmList,
+    model: AcousticModel,
+    list: HmmList,
+    packed: PackedModel,
+}
+
+impl PartialEq for ContextModel {
+    /// The same models and list (the packing follows from the model).
+    fn eq(&self, other: &Self) -> bool {
+        self.model == other.model && self.list == other.list
+    }
 }
 
 impl ContextModel {
+    pub fn new(model: AcousticModel, list: HmmList) -> Self {
+        let packed = PackedModel::new(&model);
+        Self {
+            model,
+            list,
+            packed,
+        }
+    }
+
+    pub fn model(&self) -> &AcousticModel {
+        &self.model
+    }
+
+    pub fn list(&self) -> &HmmList {
+        &self.list
+    }
+
+    pub fn packed(&self) -> &PackedModel {
+        &self.packed
+    }
+
     /// Reads a Julius binary HMM file and its HMM list.
     pub fn load(hmms: &Path, list: &Path) -> Result<Self> {
         let model = binhmm::load(hmms)?;
@@ -118,7 +149,7 @@ impl ContextModel {
             source,
         })?;
         let list = HmmList::parse(&text, &model, list)?;
-        Ok(Self { model, list })
+        Ok(Self::new(model, list))
     }
 }
 
@@ -140,7 +171,7 @@ pub fn bundled() -> Result<&'static ContextModel> {
         let model = binhmm::read_binhmm(BUNDLED_HMMS, Path::new(BUNDLED_NAME)).map_err(split)?;
         let list =
             HmmList::parse(BUNDLED_LIST, &model, Path::new(BUNDLED_LIST_NAME)).map_err(split)?;
-        Ok(ContextModel { model, list })
+        Ok(ContextModel::new(model, list))
     });
     match parsed {
         Ok(model) => Ok(model),
