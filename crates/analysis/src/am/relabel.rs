@@ -39,18 +39,32 @@ pub struct Segment {
     pub end: usize,
 }
 
+/// Consonants that do not close the lips, each with the lip closure of the same manner: what the
+/// loop may have heard in its place.
+const TWINS: [[&str; 2]; 12] = [
+    ["n", "m"],
+    ["ny", "my"],
+    ["t", "p"],
+    ["k", "p"],
+    ["ky", "py"],
+    ["d", "b"],
+    ["g", "b"],
+    ["r", "b"],
+    ["w", "b"],
+    ["z", "b"],
+    ["gy", "by"],
+    ["ry", "by"],
+];
+
+/// The consonant and its lip-closing twin ([`TWINS`]), `None` for a phone without one.
+fn twins(consonant: &str) -> Option<&'static [&'static str; 2]> {
+    TWINS.iter().find(|t| t[0] == consonant)
+}
+
 /// The lip closure of the same manner as a consonant that does not close the lips: what the
 /// loop may have heard in its place.
 pub fn closing_twin(consonant: &str) -> Option<&'static str> {
-    Some(match consonant {
-        "n" => "m",
-        "ny" => "my",
-        "t" | "k" => "p",
-        "ky" => "py",
-        "d" | "g" | "r" | "w" | "z" => "b",
-        "gy" | "ry" => "by",
-        _ => return None,
-    })
+    twins(consonant).map(|t| t[1])
 }
 
 /// The phone as a neighbour's context: pauses and the utterance's edges are none.
@@ -71,18 +85,11 @@ pub fn relabel(ctx: &ContextModel, frames: &[f32], dim: usize, segs: &mut [Segme
         .collect();
     let mut scores = Scores::new(ctx.packed(), frames, dim);
     for i in 0..segs.len() {
-        let pair: [&str; 2];
         let candidates: &[&str] = if kind(&segs[i].phone) == Kind::Vowel {
             &vowels
         } else {
-            // The loop's consonant by the model's own name for it (the loop's model and this one
-            // share their phone names), and its twin.
-            let own = model.hmm(&segs[i].phone).map(|h| h.name.as_str());
-            match own.zip(closing_twin(&segs[i].phone)) {
-                Some((own, twin)) => {
-                    pair = [own, twin];
-                    &pair
-                }
+            match twins(&segs[i].phone) {
+                Some(pair) => pair,
                 None => continue,
             }
         };
