@@ -5,9 +5,8 @@
 //! codebook) share its densities, computed once per frame by [`LikelihoodCache`]. Same numbers as
 //! [`super::model::State::log_likelihood`] up to float rounding.
 
-use super::model::AcousticModel;
+use super::model::{AcousticModel, Gaussian};
 use std::collections::HashMap;
-use std::sync::Arc;
 
 /// Mixtures are processed in groups of this many (padded with components that never win).
 const GROUP: usize = 16;
@@ -47,12 +46,12 @@ pub struct PackedModel {
 impl PackedModel {
     pub fn new(model: &AcousticModel) -> Self {
         let dim = model.conditions.vec_size;
-        // States sharing one set of Gaussians.
-        let mut users: HashMap<*const super::model::Gaussian, usize> = HashMap::new();
+        // States sharing one set of Gaussians (the same allocation).
+        let mut users: HashMap<*const Gaussian, usize> = HashMap::new();
         for s in &model.states {
             *users.entry(s.mixtures.as_ptr()).or_default() += 1;
         }
-        let mut set_of: HashMap<*const super::model::Gaussian, usize> = HashMap::new();
+        let mut set_of: HashMap<*const Gaussian, usize> = HashMap::new();
         let mut sets: Vec<PackedSet> = Vec::new();
         let mut components = 0;
         let states = model
@@ -62,36 +61,34 @@ impl PackedModel {
             .map(|(i, s)| {
                 let shared = users[&s.mixtures.as_ptr()] > 1;
                 let groups = s.mixtures.len().div_ceil(GROUP).max(1);
-                let set = *set_of
-                    .entry(Arc::as_ptr(&s.mixtures).cast())
-                    .or_insert_with(|| {
-                        let mut mean = vec![0f32; groups * dim * GROUP];
-                        let mut half_iv = vec![0f32; groups * dim * GROUP];
-                        let mut cst = vec![f32::NEG_INFINITY; groups * GROUP];
-                        for (k, g) in s.mixtures.iter().enumerate() {
-                            let (gi, lane) = (k / GROUP, k % GROUP);
-                            cst[gi * GROUP + lane] = if shared {
-                                g.gconst
-                            } else {
-                                s.log_weights[k] + g.gconst
-                            };
-                            for d in 0..dim.min(g.mean.len()).min(g.inv_var.len()) {
-                                let at = (gi * dim + d) * GROUP + lane;
-                                mean[at] = g.mean[d];
-                                half_iv[at] = 0.5 * g.inv_var[d];
-                            }
+                let set = *set_of.entry(s.mixtures.as_ptr()).or_insert_with(|| {
+                    let mut mean = vec![0f32; groups * dim * GROUP];
+                    let mut half_iv = vec![0f32; groups * dim * GROUP];
+                    let mut cst = vec![f32::NEG_INFINITY; groups * GROUP];
+                    for (k, g) in s.mixtures.iter().enumerate() {
+                        let (gi, lane) = (k / GROUP, k % GROUP);
+                        cst[gi * GROUP + lane] = if shared {
+                            g.gconst
+                        } else {
+                            s.log_weights[k] + g.gconst
+                        };
+                        for d in 0..dim.min(g.mean.len()).min(g.inv_var.len()) {
+                            let at = (gi * dim + d) * GROUP + lane;
+                            mean[at] = g.mean[d];
+                            half_iv[at] = 0.5 * g.inv_var[d];
                         }
-                        sets.push(PackedSet {
-                            groups,
-                            mean,
-                            half_iv,
-                            cst,
-                            at: components,
-                            members: Vec::new(),
-                        });
-                        components += groups * GROUP;
-                        sets.len() - 1
+                    }
+                    sets.push(PackedSet {
+                        groups,
+                        mean,
+                        half_iv,
+                        cst,
+                        at: components,
+                        members: Vec::new(),
                     });
+                    components += groups * GROUP;
+                    sets.len() - 1
+                });
                 sets[set].members.push(i);
                 let log_w = shared.then(|| {
                     let mut w = vec![f32::NEG_INFINITY; groups * GROUP];
@@ -158,7 +155,7 @@ impl PackedModel {
 
     /// ln p(x | state) from its set's densities: log-sum-exp over the mixture.
     fn combine(&self, state: usize, dens: &[f32]) -> f32 {
-        let best = self.terms(state, dens).fold(f32::NEG_INFINITY, f32::max);
+        let best = self.best_term(state, dens);
         if !best.is_finite() {
             return best;
         }
@@ -255,9 +252,9 @@ impl<'m> LikelihoodCache<'m> {
 
     /// The densities of `state`'s set for this frame's `x`.
     fn densities(&mut self, state: usize, x: &[f32]) -> std::ops::Range<usize> {
-        let set = self.model.states[state].set;
-        let s = &self.model.sets[set];
-        let range = s.at..s.at + s.groups * GROUP;
+        let (set, len) = self.model.set_of(state);
+        let at = self.model.sets[set].at;
+        let range = at..at + len;
         if self.set_stamp[set] != self.frame {
             self.model
                 .set_densities(set, x, &mut self.dens[range.clone()]);
