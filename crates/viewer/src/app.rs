@@ -116,21 +116,21 @@ enum Dialog {
 
 /// The viewer. [`ViewerApp::ui`] draws one frame; eframe and the kittest harness both call it.
 pub struct ViewerApp {
-    pub doc: Document,
-    pub history: History<Project>,
-    pub timeline: Timeline,
-    pub playback: Playback,
-    pub face_view: FaceView,
+    pub(crate) doc: Document,
+    pub(crate) history: History<Project>,
+    pub(crate) timeline: Timeline,
+    pub(crate) playback: Playback,
+    pub(crate) face_view: FaceView,
     /// Control-point mode (ΔM handles on the mouth).
-    pub control: ControlMode,
+    pub(crate) control: ControlMode,
     /// The window is cleared to the panel colour (`lib::run` sets this and eframe's clear
     /// colour together), so the panels need no fill of their own: on a software rasteriser a
     /// fill is a second coat of shading over most of the window.
-    pub cleared_to_panel_fill: bool,
+    pub(crate) cleared_to_panel_fill: bool,
     /// Target weights at the playhead, as last drawn.
-    pub weights: BTreeMap<String, f32>,
+    pub(crate) weights: BTreeMap<String, f32>,
     /// Live mode: the take running, or the take that is the unsaved line.
-    pub live: LiveMode,
+    pub(crate) live: LiveMode,
     /// Counts documents opened, so a take can tell that another line replaced its own.
     pub(crate) doc_serial: u64,
     render_state: Option<egui_wgpu::RenderState>,
@@ -191,6 +191,71 @@ impl ViewerApp {
     /// The status bar's message and whether it is an error.
     pub fn status(&self) -> (&str, bool) {
         (&self.status.0, self.status.1)
+    }
+
+    // What the window shows, read-only: the app's tests and tools read its state through these
+    // and change it through the actions (`open`, `edit`, `seek`, `undo`, `start_live` …), the
+    // way the window's own controls do.
+
+    /// The open line: its project, audio, track, phones and face.
+    pub fn document(&self) -> &Document {
+        &self.doc
+    }
+
+    /// The document for a change outside the undo history and without a commit: what a tool
+    /// or test uses to put the document in a state no control makes (a damaged track, say).
+    pub fn document_mut(&mut self) -> &mut Document {
+        &mut self.doc
+    }
+
+    /// The undo history.
+    pub fn history(&self) -> &History<Project> {
+        &self.history
+    }
+
+    /// The curve lanes: the active curve, the selection, and where things are drawn.
+    pub fn timeline(&self) -> &Timeline {
+        &self.timeline
+    }
+
+    /// The audio clock and transport.
+    pub fn playback(&self) -> &Playback {
+        &self.playback
+    }
+
+    /// Where the playhead is now, in seconds (the audio clock while playing).
+    pub fn playhead(&mut self) -> f64 {
+        self.playback.position()
+    }
+
+    /// Moves the playhead to `t` seconds.
+    pub fn seek(&mut self, t: f64) {
+        self.playback.seek(t);
+    }
+
+    /// The face's camera and the control points' positions on screen.
+    pub fn face_view(&self) -> &FaceView {
+        &self.face_view
+    }
+
+    /// Control-point mode (ΔM handles on the mouth).
+    pub fn control(&self) -> &ControlMode {
+        &self.control
+    }
+
+    /// Live mode: the take running, or the take that is the unsaved line.
+    pub fn live(&self) -> &LiveMode {
+        &self.live
+    }
+
+    /// The input the toolbar's Live toggle records from.
+    pub fn set_live_input(&mut self, input: crate::live::LiveInput) {
+        self.live.input = input;
+    }
+
+    /// Target weights at the playhead, as last drawn.
+    pub fn weights(&self) -> &BTreeMap<String, f32> {
+        &self.weights
     }
 
     pub(crate) fn info(&mut self, s: impl Into<String>) {

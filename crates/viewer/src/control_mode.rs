@@ -31,13 +31,13 @@ pub struct ControlFrame {
 /// The toggle, the rig built for the current face, and the drag in progress.
 #[derive(Default)]
 pub struct ControlMode {
-    pub enabled: bool,
+    pub(crate) enabled: bool,
     rig: Option<Arc<ControlRig>>,
     /// Face generation the rig (or the error) was built for.
     built_for: Option<u64>,
     generation: u64,
     /// Why no rig could be built (no face, no mouth targets), for the UI.
-    pub error: Option<String>,
+    pub(crate) error: Option<String>,
     drag: Option<Drag>,
 }
 
@@ -48,6 +48,16 @@ struct Drag {
 }
 
 impl ControlMode {
+    /// Whether control-point mode is on (the handles drawn and draggable).
+    pub fn is_enabled(&self) -> bool {
+        self.enabled
+    }
+
+    /// Why no rig could be built (no face, no mouth targets), for the UI.
+    pub fn error(&self) -> Option<&str> {
+        self.error.as_deref()
+    }
+
     /// Builds the rig for `face` if it is not built yet. Only while the mode is on or `scene`
     /// holds control tweaks (a reopened project shows its ΔM without the handles): building
     /// walks every vertex.

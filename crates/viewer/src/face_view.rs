@@ -41,10 +41,10 @@ impl Orbit {
 /// Camera and GPU status of the face view.
 #[derive(Default)]
 pub struct FaceView {
-    pub camera: Orbit,
-    pub status: SharedStatus,
+    pub(crate) camera: Orbit,
+    pub(crate) status: SharedStatus,
     /// Control points on screen as last drawn (`None`: behind the camera).
-    pub points: Vec<Option<Pos2>>,
+    pub(crate) points: Vec<Option<Pos2>>,
     /// The control point being dragged, its mesh position when the drag began, and the last
     /// move (the pointer's press origin is gone on the frame it is released).
     point_drag: Option<(usize, [f32; 3], [f32; 2])>,
@@ -80,6 +80,17 @@ pub struct FaceInput<'a> {
 }
 
 impl FaceView {
+    /// The camera the face is seen from (exports use it too).
+    pub fn camera(&self) -> Orbit {
+        self.camera
+    }
+
+    /// Where each control point was drawn last frame, in screen points (`None`: behind the
+    /// face or off screen).
+    pub fn points(&self) -> &[Option<Pos2>] {
+        &self.points
+    }
+
     /// Draws the view; returns the control-point drag of this frame, if any.
     pub fn show(&mut self, ui: &mut Ui, input: FaceInput<'_>) -> Option<PointDrag> {
         let rect = ui.available_rect_before_wrap();

@@ -14,40 +14,40 @@
 //! # Ok::<(), kuchipaku_viewer::ViewerError>(())
 //! ```
 //!
-//! The window is [`app::ViewerApp`]; tests drive the same type through `egui_kittest`.
+//! The window is [`ViewerApp`]; tests drive the same type through `egui_kittest`.
 //!
 //! Live mode (`kuchipaku viewer --live`, the toolbar's Live toggle) records a take from a
 //! microphone or a file played as if live: [`live`] runs the input and the streaming analyser on
 //! a thread, [`live_mode`] grows the take in the document each frame, [`take`] turns it into a
 //! track and a WAV, [`live_panel`] draws the toggle and the level meter.
 
-pub mod app;
-pub mod autosave;
+mod app;
+mod autosave;
 pub mod control_mode;
 pub mod document;
 pub mod edit;
-pub mod editor;
+mod editor;
 mod error;
 pub mod export;
-pub mod face_render;
+mod face_render;
 pub mod face_view;
-pub mod fonts;
+mod fonts;
 pub mod history;
 pub mod live;
 pub mod live_mode;
-pub mod live_panel;
+mod live_panel;
 pub mod playback;
 pub mod project;
-pub mod reanalysis;
-pub mod recent;
+mod reanalysis;
+mod recent;
 mod smoke;
 pub mod source;
-pub mod spectrogram;
-pub mod take;
-pub mod theme;
+mod spectrogram;
+mod take;
+mod theme;
 pub mod timeline;
-pub mod transcript_panel;
-pub mod waveform;
+mod transcript_panel;
+mod waveform;
 
 pub use app::{AppConfig, ViewerApp};
 pub use error::{Result, ViewerError};

@@ -34,7 +34,7 @@ pub struct Opened {
 #[derive(Default)]
 pub struct LiveMode {
     /// The input the toggle opens (the default device unless `--live-input` named a file).
-    pub input: LiveInput,
+    pub(crate) input: LiveInput,
     session: Option<Running>,
     /// The take's WAV in the takes folder while it is the unsaved line.
     unsaved_take: Option<PathBuf>,

@@ -60,10 +60,10 @@ struct KeyDrag {
 /// Zoom, pan, selection and the gesture in progress.
 pub struct Timeline {
     /// Visible time range in seconds.
-    pub view: (f64, f64),
-    pub selection: Selection,
+    pub(crate) view: (f64, f64),
+    pub(crate) selection: Selection,
     /// The curve that `I` keys and whose lane is highlighted.
-    pub active: CurveId,
+    pub(crate) active: CurveId,
     drag: Option<KeyDrag>,
     box_select: Option<(CurveId, Pos2)>,
     fitted_to: f64,
@@ -71,7 +71,7 @@ pub struct Timeline {
     spec_texture: Option<(u64, egui::TextureHandle)>,
     wave_texture: Option<(u64, egui::TextureHandle)>,
     /// Where each curve lane was drawn last frame (for tests and tools driving the UI).
-    pub curve_rects: Vec<(CurveId, Rect)>,
+    pub(crate) curve_rects: Vec<(CurveId, Rect)>,
 }
 
 impl Default for Timeline {
@@ -113,6 +113,11 @@ impl Axis {
 }
 
 impl Timeline {
+    /// The curve that `I` keys and whose lane is highlighted.
+    pub fn active(&self) -> &CurveId {
+        &self.active
+    }
+
     /// Shows the whole clip.
     pub fn fit(&mut self, duration: f64) {
         let d = if duration > 0.0 { duration } else { 1.0 };

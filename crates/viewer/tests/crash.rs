@@ -46,7 +46,7 @@ fn crash_child() {
         .build_ui_state(|ui, app: &mut ViewerApp| app.ui(ui), app);
     h.run_steps(2);
     for i in 0..10_000 {
-        h.state_mut().playback.seek(key_time(i));
+        h.state_mut().seek(key_time(i));
         h.key_press(Key::I);
         h.step();
         if i % 25 == 24 {

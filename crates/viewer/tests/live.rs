@@ -57,7 +57,7 @@ fn kept_take(fx: &Fixture) -> kuchipaku_analysis::audio::Audio {
 }
 
 fn heard_blocks(app: &ViewerApp) -> usize {
-    app.live.take().map_or(0, |t| t.samples.len() / BLOCK)
+    app.live().take().map_or(0, |t| t.samples.len() / BLOCK)
 }
 
 /// Blocks the test allows its source to hand out.
@@ -123,22 +123,22 @@ fn a_file_as_live_moves_the_face_grows_the_take_and_equals_the_offline_analysis(
     gate.allow(80);
     step_until(&mut h, "0.8 s heard", |a| heard_blocks(a) == 80);
     h.run_steps(2);
-    let early_frames = h.state().doc.track.as_ref().map_or(0, |t| t.len());
+    let early_frames = h.state().document().track.as_ref().map_or(0, |t| t.len());
     let early_wave = h
         .state()
-        .doc
+        .document()
         .waveform
         .as_ref()
         .map_or(0.0, |w| w.duration());
     // The face sits on the latest frame: the playhead is its centre.
-    let t = h.state_mut().playback.position();
+    let t = h.state_mut().playhead();
     assert!(
         (t - (early_frames as f64 - 0.5) / 60.0).abs() < 1e-9,
         "{t} vs {early_frames}"
     );
     // 0.8 s at 60 fps is 48 frames, less the analyser's look-ahead.
     assert!((40..48).contains(&early_frames), "{early_frames} frames");
-    assert!(h.state().live.level().peak_db > -60.0, "a voice is heard");
+    assert!(h.state().live().level().peak_db > -60.0, "a voice is heard");
     assert!(h.query_by_label_contains("dBFS").is_some(), "the meter");
     let early = h.render().expect("render");
     h.snapshot("live_early");
@@ -146,10 +146,10 @@ fn a_file_as_live_moves_the_face_grows_the_take_and_equals_the_offline_analysis(
     gate.allow(100);
     step_until(&mut h, "1.8 s heard", |a| heard_blocks(a) == 180);
     h.run_steps(2);
-    let late_frames = h.state().doc.track.as_ref().map_or(0, |t| t.len());
+    let late_frames = h.state().document().track.as_ref().map_or(0, |t| t.len());
     let late_wave = h
         .state()
-        .doc
+        .document()
         .waveform
         .as_ref()
         .map_or(0.0, |w| w.duration());
@@ -166,14 +166,14 @@ fn a_file_as_live_moves_the_face_grows_the_take_and_equals_the_offline_analysis(
 
     // The rest of the file: the take ends by itself and stays as the line.
     gate.allow(1000);
-    step_until(&mut h, "the end of the take", |a| !a.live.is_live());
+    step_until(&mut h, "the end of the take", |a| !a.live().is_live());
     h.run_steps(2);
     let app = h.state();
     assert!(!app.status().1, "{:?}", app.status());
-    assert_eq!(app.doc.track_origin, Some(TrackOrigin::Live));
-    assert!(app.doc.is_dirty(), "a take is unsaved work");
-    assert!(app.live.is_unsaved_take(&app.doc));
-    let audio = app.doc.audio.as_ref().expect("the take's audio");
+    assert_eq!(app.document().track_origin, Some(TrackOrigin::Live));
+    assert!(app.document().is_dirty(), "a take is unsaved work");
+    assert!(app.live().is_unsaved_take(app.document()));
+    let audio = app.document().audio.as_ref().expect("the take's audio");
     let original = kuchipaku_analysis::audio::read_audio(&wav()).expect("sample");
     assert_eq!(audio.rate, original.sample_rate);
     assert_eq!(
@@ -181,15 +181,18 @@ fn a_file_as_live_moves_the_face_grows_the_take_and_equals_the_offline_analysis(
         "every sample heard is kept"
     );
     let take_wav = app
-        .doc
+        .document()
         .project
         .audio
         .clone()
         .expect("written to the takes folder");
     assert!(take_wav.starts_with(fx.dir.path().join("config/takes")));
-    assert!(app.doc.face.is_some(), "the line's face is the take's");
+    assert!(
+        app.document().face.is_some(),
+        "the line's face is the take's"
+    );
 
-    let live = app.doc.track.as_ref().expect("the take's track");
+    let live = app.document().track.as_ref().expect("the take's track");
     let offline = analyze_acoustic_file(
         &wav(),
         &AcousticOptions {
@@ -251,7 +254,7 @@ fn an_input_that_fails_mid_take_is_a_message_and_the_take_so_far_is_kept() {
         }),
     );
     step_until(&mut h, "the take to end", |a| {
-        !a.live.is_live() && a.doc.track_origin == Some(TrackOrigin::Live)
+        !a.live().is_live() && a.document().track_origin == Some(TrackOrigin::Live)
     });
     h.run_steps(2);
     let app = h.state();
@@ -263,11 +266,11 @@ fn an_input_that_fails_mid_take_is_a_message_and_the_take_so_far_is_kept() {
     );
     assert!(msg.contains("take so far (1.2 s) is kept"), "{msg}");
     assert!(!msg.contains("panicked"));
-    let audio = app.doc.audio.as_ref().expect("the take so far");
+    let audio = app.document().audio.as_ref().expect("the take so far");
     assert_eq!(audio.samples.len(), 120 * BLOCK);
     // Every frame of the 1.2 s heard, the analyser's look-ahead flushed: ceil(1.2 · 60).
-    assert_eq!(app.doc.track.as_ref().map(|t| t.len()), Some(72));
-    assert!(app.live.is_unsaved_take(&app.doc));
+    assert_eq!(app.document().track.as_ref().map(|t| t.len()), Some(72));
+    assert!(app.live().is_unsaved_take(app.document()));
     assert!(
         h.query_by_label_contains("No such device").is_some(),
         "the status bar says it"
@@ -285,35 +288,46 @@ fn a_saved_take_is_a_wav_and_a_project_that_open_again() {
         ),
     );
     step_until(&mut h, "the take to end", |a| {
-        !a.live.is_live() && a.doc.track_origin == Some(TrackOrigin::Live)
+        !a.live().is_live() && a.document().track_origin == Some(TrackOrigin::Live)
     });
     h.run_steps(2);
     // The Live section offers Save take…; Save (as any line) goes the same way.
     assert!(h.query_by_label("Save take…").is_some());
-    let in_takes = h.state().doc.project.audio.clone().expect("take file");
-    let live_track = h.state().doc.track.clone().expect("track");
+    let in_takes = h
+        .state()
+        .document()
+        .project
+        .audio
+        .clone()
+        .expect("take file");
+    let live_track = h.state().document().track.clone().expect("track");
     let out = fx.dir.path().join("saved/take1.kuchipaku.json");
     std::fs::create_dir_all(out.parent().expect("dir")).expect("mkdir");
     {
         let app = h.state_mut();
         // γ edited on the take before saving.
-        app.doc.project.scene.gamma.insert(kuchipaku_morph::Key {
-            t: 1.0,
-            value: 1.3,
-            interp: kuchipaku_morph::Interp::Smooth,
+        app.edit("γ key", |p| {
+            p.scene.gamma.insert(kuchipaku_morph::Key {
+                t: 1.0,
+                value: 1.3,
+                interp: kuchipaku_morph::Interp::Smooth,
+            });
         });
         app.save_as(&out);
     }
     h.run_steps(2);
     let app = h.state();
     assert!(!app.status().1, "{:?}", app.status());
-    assert!(!app.doc.is_dirty());
-    assert!(!app.live.is_unsaved_take(&app.doc));
+    assert!(!app.document().is_dirty());
+    assert!(!app.live().is_unsaved_take(app.document()));
     let beside = fx.dir.path().join("saved/take1.wav");
-    assert_eq!(app.doc.project.audio.as_deref(), Some(beside.as_path()));
+    assert_eq!(
+        app.document().project.audio.as_deref(),
+        Some(beside.as_path())
+    );
     assert!(!in_takes.exists(), "the takes folder's copy is moved");
     // The track is still the live one (not analysed again).
-    assert_eq!(app.doc.track.as_ref(), Some(&live_track));
+    assert_eq!(app.document().track.as_ref(), Some(&live_track));
     let back = kuchipaku_analysis::audio::read_audio(&beside).expect("the saved WAV");
     let original = kuchipaku_analysis::audio::read_audio(&wav()).expect("sample");
     assert_eq!(back.sample_rate, 16_000);
@@ -329,7 +343,7 @@ fn a_saved_take_is_a_wav_and_a_project_that_open_again() {
     assert_eq!(saved.scene.gamma.keys.len(), 1);
 
     let h2 = harness_at(&fx, &out);
-    let doc = &h2.state().doc;
+    let doc = &h2.state().document();
     assert!(doc.problems.is_empty(), "{:?}", doc.problems);
     assert_eq!(doc.path.as_deref(), Some(out.as_path()));
     assert!((doc.duration() - original.samples.len() as f64 / 16_000.0).abs() < 1e-9);
@@ -345,7 +359,7 @@ fn no_input_device_is_a_message_and_the_line_stays_open() {
         library: "libkuchipaku-no-such-library.so.2".into(),
         device: "default".into(),
     });
-    step_until(&mut h, "the input to fail", |a| !a.live.is_live());
+    step_until(&mut h, "the input to fail", |a| !a.live().is_live());
     h.run_steps(2);
     let app = h.state();
     let (msg, is_error) = app.status();
@@ -354,25 +368,25 @@ fn no_input_device_is_a_message_and_the_line_stays_open() {
         msg.contains("libkuchipaku-no-such-library.so.2 could not be loaded"),
         "{msg}"
     );
-    assert_eq!(app.doc.path.as_deref(), Some(fx.project.as_path()));
-    assert_eq!(app.doc.track_origin, Some(TrackOrigin::Pipeline));
+    assert_eq!(app.document().path.as_deref(), Some(fx.project.as_path()));
+    assert_eq!(app.document().track_origin, Some(TrackOrigin::Pipeline));
 }
 
 #[test]
 fn the_live_toggle_records_the_chosen_input_until_it_is_pressed_again() {
     let fx = live_line();
     let mut h = harness(&fx);
-    h.state_mut().live.input = LiveInput::File(wav());
+    h.state_mut().set_live_input(LiveInput::File(wav()));
     h.get_by_label("Live").click();
     step_until(&mut h, "0.3 s heard", |a| heard_blocks(a) >= 30);
-    assert!(h.state().live.is_live());
+    assert!(h.state().live().is_live());
     h.get_by_label("Live").click();
-    step_until(&mut h, "the take to end", |a| !a.live.is_live());
+    step_until(&mut h, "the take to end", |a| !a.live().is_live());
     h.run_steps(2);
     let app = h.state();
-    let d = app.doc.audio.as_ref().map_or(0.0, |a| a.duration());
+    let d = app.document().audio.as_ref().map_or(0.0, |a| a.duration());
     assert!((0.3..3.0).contains(&d), "stopped mid-file: {d} s");
-    assert_eq!(app.doc.track_origin, Some(TrackOrigin::Live));
+    assert_eq!(app.document().track_origin, Some(TrackOrigin::Live));
     assert!(!app.status().1, "{:?}", app.status());
 }
 
@@ -387,11 +401,11 @@ fn opening_another_line_mid_take_ends_the_take_and_keeps_it_in_the_takes_folder(
     step_until(&mut h, "0.5 s heard", |a| heard_blocks(a) == 50);
     let project = fx.project.clone();
     h.state_mut().open(&project);
-    step_until(&mut h, "the take to end", |a| !a.live.is_live());
+    step_until(&mut h, "the take to end", |a| !a.live().is_live());
     gate.allow(1000);
     h.run_steps(2);
     let app = h.state();
-    assert_eq!(app.doc.path.as_deref(), Some(fx.project.as_path()));
+    assert_eq!(app.document().path.as_deref(), Some(fx.project.as_path()));
     let (msg, is_error) = app.status();
     assert!(
         !is_error && msg.contains("the take (0.5 s) is kept as"),
@@ -411,7 +425,7 @@ fn closing_the_viewer_mid_take_keeps_the_take_in_the_takes_folder() {
     step_until(&mut h, "0.3 s heard", |a| heard_blocks(a) == 30);
     h.state_mut().on_exit();
     gate.allow(1000);
-    assert!(!h.state().live.is_live());
+    assert!(!h.state().live().is_live());
     assert_eq!(kept_take(&fx).samples.len(), 30 * BLOCK);
 }
 
@@ -426,7 +440,7 @@ fn a_capture_device_records_a_take_through_alsa() {
         device: "null".into(),
     });
     step_until(&mut h, "the device to open or fail", |a| {
-        heard_blocks(a) >= 30 || !a.live.is_live()
+        heard_blocks(a) >= 30 || !a.live().is_live()
     });
     let (msg, _) = h.state().status();
     if msg.contains("could not be loaded") {
@@ -438,23 +452,28 @@ fn a_capture_device_records_a_take_through_alsa() {
         eprintln!("{why}");
         return;
     }
-    let opened = h.state().live.opened().expect("the device opened");
+    let opened = h.state().live().opened().expect("the device opened");
     h.state_mut().stop_live();
-    step_until(&mut h, "the take to end", |a| !a.live.is_live());
+    step_until(&mut h, "the take to end", |a| !a.live().is_live());
     h.run_steps(2);
     let app = h.state();
     assert!(!app.status().1, "{:?}", app.status());
-    let audio = app.doc.audio.as_ref().expect("the take");
+    let audio = app.document().audio.as_ref().expect("the take");
     assert_eq!(audio.rate, opened.rate);
     assert!(audio.duration() >= 0.3, "{} s", audio.duration());
     assert!(audio.samples.iter().all(|s| *s == 0.0), "silence");
-    let track = app.doc.track.as_ref().expect("its track");
+    let track = app.document().track.as_ref().expect("its track");
     assert_eq!(
         track.len(),
         (audio.duration() * 60.0 - 1e-9).ceil() as usize
     );
     // The frames are the offline analysis of the audio kept.
-    let kept = app.doc.project.audio.as_ref().expect("the take's file");
+    let kept = app
+        .document()
+        .project
+        .audio
+        .as_ref()
+        .expect("the take's file");
     let offline = analyze_acoustic_file(
         kept,
         &AcousticOptions {

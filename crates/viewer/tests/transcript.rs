@@ -38,7 +38,7 @@ fn type_transcript(h: &mut Harness<'_, ViewerApp>, text: &str) {
 fn settle(h: &mut Harness<'_, ViewerApp>) {
     // A bound only so that a hung worker fails the test instead of the CI run.
     for _ in 0..6000 {
-        if h.state().doc.analyzing().is_none() {
+        if h.state().document().analyzing().is_none() {
             h.run_steps(2);
             return;
         }
@@ -50,7 +50,7 @@ fn settle(h: &mut Harness<'_, ViewerApp>) {
 
 /// The lane's phones without silences and pauses.
 fn spoken(app: &ViewerApp) -> Vec<String> {
-    app.doc
+    app.document()
         .phones
         .iter()
         .map(|p| p.label.clone())
@@ -71,22 +71,22 @@ fn typing_the_transcript_and_align_put_its_phones_in_the_lane() {
     });
     let mut h = harness(&fx);
     let file_phones = spoken(h.state());
-    let file_timing = h.state().doc.phones.clone();
-    let file_track = h.state().doc.track.clone().expect("track");
+    let file_timing = h.state().document().phones.clone();
+    let file_track = h.state().document().track.clone().expect("track");
     assert!(
         h.state()
-            .doc
+            .document()
             .source_line()
             .starts_with("Phones from the alignment file spk1_s01.julius.lab; calibration: "),
         "{}",
-        h.state().doc.source_line()
+        h.state().document().source_line()
     );
 
     type_transcript(&mut h, SAMPLE_TEXT);
-    assert_eq!(h.state().doc.project.transcript, SAMPLE_TEXT);
-    assert_eq!(h.state().history.undo_label(), Some("Edit transcript"));
+    assert_eq!(h.state().document().project.transcript, SAMPLE_TEXT);
+    assert_eq!(h.state().history().undo_label(), Some("Edit transcript"));
     assert_eq!(
-        h.state().doc.phone_source,
+        h.state().document().phone_source,
         Some(PhoneSource::Alignment(
             fx.dir.path().join("spk1_s01.julius.lab")
         )),
@@ -100,32 +100,32 @@ fn typing_the_transcript_and_align_put_its_phones_in_the_lane() {
     assert_eq!(spoken(app), expected);
     // The same phones as the Julius alignment beside the audio, at the built-in aligner's times.
     assert_eq!(spoken(app), file_phones);
-    assert_ne!(app.doc.phones, file_timing);
+    assert_ne!(app.document().phones, file_timing);
     assert_eq!(
-        app.doc.phone_source,
+        app.document().phone_source,
         Some(PhoneSource::Transcript(SAMPLE_TEXT.into()))
     );
-    assert_eq!(app.doc.project.phones_from, PhonesFrom::Transcript);
+    assert_eq!(app.document().project.phones_from, PhonesFrom::Transcript);
     assert!(
-        app.doc.source_line().starts_with(
+        app.document().source_line().starts_with(
             "Phones from the transcript, aligned with the bundled model; calibration: "
         ),
         "{}",
-        app.doc.source_line()
+        app.document().source_line()
     );
     let (status, is_error) = app.status();
     assert!(
         status.starts_with(&format!("Aligned {} phones", expected.len())) && !is_error,
         "{status}"
     );
-    assert!(app.doc.transcript_error.is_none());
+    assert!(app.document().transcript_error.is_none());
     // The mouth follows the new phones: the track is a different one.
-    let track = app.doc.track.as_ref().expect("track");
+    let track = app.document().track.as_ref().expect("track");
     assert_eq!(track.len(), file_track.len());
     assert_ne!(track.weights, file_track.weights);
     // Phones and mouth shapes agree: the closed shape peaks inside the aligned m's.
     let m = app
-        .doc
+        .document()
         .phones
         .iter()
         .find(|p| p.label == "m")
@@ -139,12 +139,15 @@ fn typing_the_transcript_and_align_put_its_phones_in_the_lane() {
     h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
     h.run_steps(2);
     settle(&mut h);
-    assert_eq!(h.state().doc.project.phones_from, PhonesFrom::Alignment);
+    assert_eq!(
+        h.state().document().project.phones_from,
+        PhonesFrom::Alignment
+    );
     assert!(matches!(
-        h.state().doc.phone_source,
+        h.state().document().phone_source,
         Some(PhoneSource::Alignment(_))
     ));
-    assert_eq!(h.state().doc.phones, file_timing);
+    assert_eq!(h.state().document().phones, file_timing);
     h.key_press_modifiers(Modifiers::COMMAND, Key::Y);
     h.run_steps(2);
     settle(&mut h);
@@ -162,15 +165,15 @@ fn a_kanji_or_an_empty_transcript_is_named_and_the_phones_stay() {
     type_transcript(&mut h, "ままが猫");
     press_align(&mut h);
     let app = h.state();
-    assert!(app.doc.analyzing().is_none(), "nothing to align");
+    assert!(app.document().analyzing().is_none(), "nothing to align");
     let (status, is_error) = app.status();
     assert!(is_error);
     assert!(
         status.starts_with("transcript: character 4 `猫`: kanji need a reading"),
         "{status}"
     );
-    assert_eq!(app.doc.transcript_error.as_deref(), Some(status));
-    assert_eq!(app.doc.project.phones_from, PhonesFrom::Alignment);
+    assert_eq!(app.document().transcript_error.as_deref(), Some(status));
+    assert_eq!(app.document().project.phones_from, PhonesFrom::Alignment);
     assert_eq!(spoken(app), file_phones);
     // The message is in the inspector too, not only in the status bar.
     assert_eq!(h.get_all_by_label(status).count(), 2);
@@ -202,19 +205,23 @@ fn a_transcript_of_another_sentence_is_aligned_with_a_warning() {
     let app = h.state();
     assert_eq!(spoken(app), check_transcript(OTHER_TEXT).expect("kana"));
     let misfits: Vec<&String> = app
-        .doc
+        .document()
         .analysis_warnings
         .iter()
         .filter(|w| w.starts_with("phone `") && w.contains("does not fit the audio"))
         .collect();
-    assert!(!misfits.is_empty(), "{:?}", app.doc.analysis_warnings);
+    assert!(
+        !misfits.is_empty(),
+        "{:?}",
+        app.document().analysis_warnings
+    );
     let (status, is_error) = app.status();
     assert!(
         is_error && status.contains("may not fit the audio"),
         "{status}"
     );
     // The warnings are listed in the inspector.
-    let first = app.doc.analysis_warnings[0].clone();
+    let first = app.document().analysis_warnings[0].clone();
     assert_eq!(h.get_all_by_label(&first).count(), 1);
 
     // Back to the alignment file: its phones, no warnings, and the text is kept.
@@ -222,13 +229,13 @@ fn a_transcript_of_another_sentence_is_aligned_with_a_warning() {
     h.run_steps(2);
     settle(&mut h);
     let app = h.state();
-    assert_eq!(app.doc.project.phones_from, PhonesFrom::Alignment);
+    assert_eq!(app.document().project.phones_from, PhonesFrom::Alignment);
     assert!(matches!(
-        app.doc.phone_source,
+        app.document().phone_source,
         Some(PhoneSource::Alignment(_))
     ));
-    assert!(app.doc.analysis_warnings.is_empty());
-    assert_eq!(app.doc.project.transcript, OTHER_TEXT);
+    assert!(app.document().analysis_warnings.is_empty());
+    assert_eq!(app.document().project.transcript, OTHER_TEXT);
     assert!(h.query_by_label(&first).is_none(), "the warnings are gone");
 }
 
@@ -249,7 +256,7 @@ fn the_transcript_is_saved_autosaved_and_realigned_when_the_project_opens() {
 
     press_align(&mut h);
     settle(&mut h);
-    let aligned = h.state().doc.phones.clone();
+    let aligned = h.state().document().phones.clone();
     h.key_press_modifiers(Modifiers::COMMAND, Key::S);
     h.run_steps(2);
     let text = std::fs::read_to_string(&fx.project).expect("project");
@@ -261,11 +268,11 @@ fn the_transcript_is_saved_autosaved_and_realigned_when_the_project_opens() {
     // Reopened, the project aligns its transcript again before the first frame.
     let h2 = harness(&fx);
     let app = h2.state();
-    assert_eq!(app.doc.project.transcript, SAMPLE_TEXT);
+    assert_eq!(app.document().project.transcript, SAMPLE_TEXT);
     assert_eq!(
-        app.doc.phone_source,
+        app.document().phone_source,
         Some(PhoneSource::Transcript(SAMPLE_TEXT.into()))
     );
-    assert_eq!(app.doc.phones, aligned);
-    assert!(!app.doc.is_dirty());
+    assert_eq!(app.document().phones, aligned);
+    assert!(!app.document().is_dirty());
 }

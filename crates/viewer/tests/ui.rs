@@ -18,28 +18,28 @@ fn add_drag_undo_save_reopen() {
     });
     let mut h = harness(&fx);
     assert!(
-        h.state().doc.problems.is_empty(),
+        h.state().document().problems.is_empty(),
         "{:?}",
-        h.state().doc.problems
+        h.state().document().problems
     );
-    assert!(h.state().doc.face.is_some());
+    assert!(h.state().document().face.is_some());
     // Playhead in the first あ of ママ (0.3925-0.4725 in the alignment: "m a m a").
-    h.state_mut().playback.seek(0.52);
+    h.state_mut().seek(0.52);
     h.run_steps(2);
-    let jaw0 = h.state().weights.get("jawOpen").copied().unwrap_or(0.0);
+    let jaw0 = h.state().weights().get("jawOpen").copied().unwrap_or(0.0);
     assert!(jaw0 > 0.3, "the analysed あ opens the jaw: {jaw0}");
     let before_img = h.render().expect("render");
 
     // Add a γ key by double-clicking the γ lane at value ≈ 1.
     let lane = h
         .state()
-        .timeline
+        .timeline()
         .lane_rect(&CurveId::Gamma)
         .expect("γ lane drawn");
-    let x = h.state().timeline.x_of(0.52).expect("axis");
+    let x = h.state().timeline().x_of(0.52).expect("axis");
     let y_one = lane.bottom() - 3.0 - 0.5 * (lane.height() - 6.0);
     double_click(&mut h, Pos2::new(x, y_one));
-    let keys = h.state().doc.project.scene.gamma.keys.clone();
+    let keys = h.state().document().project.scene.gamma.keys.clone();
     assert_eq!(keys.len(), 1, "double-click adds one key");
     assert!((keys[0].value - 1.0).abs() < 0.05, "{:?}", keys[0]);
     // Snapped to a frame centre.
@@ -53,21 +53,21 @@ fn add_drag_undo_save_reopen() {
     };
     let from = h
         .state()
-        .timeline
-        .key_pos(&h.state().doc.project.scene, &k)
+        .timeline()
+        .key_pos(&h.state().document().project.scene, &k)
         .expect("key drawn");
     let to = from + Vec2::new(0.0, 0.35 * (lane.height() - 6.0));
     drag(&mut h, from, to);
-    let moved = h.state().doc.project.scene.gamma.keys.clone();
+    let moved = h.state().document().project.scene.gamma.keys.clone();
     assert_eq!(moved.len(), 1);
     assert!(
         (moved[0].value - 0.3).abs() < 0.05,
         "dragged to {:?}",
         moved[0]
     );
-    assert_eq!(h.state().history.undo_label(), Some("Move 1 key"));
+    assert_eq!(h.state().history().undo_label(), Some("Move 1 key"));
     h.run_steps(2);
-    let jaw1 = h.state().weights.get("jawOpen").copied().unwrap_or(0.0);
+    let jaw1 = h.state().weights().get("jawOpen").copied().unwrap_or(0.0);
     assert!(
         (jaw1 - jaw0 * moved[0].value).abs() < 0.02,
         "jawOpen {jaw0} → {jaw1}"
@@ -81,7 +81,7 @@ fn add_drag_undo_save_reopen() {
     // Ctrl+S writes the key to the project JSON.
     h.key_press_modifiers(Modifiers::COMMAND, Key::S);
     h.run_steps(2);
-    assert!(!h.state().doc.is_dirty());
+    assert!(!h.state().document().is_dirty());
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&fx.project).expect("read")).expect("json");
     let saved_keys = json["scene"]["gamma"]["keys"]
@@ -96,26 +96,26 @@ fn add_drag_undo_save_reopen() {
     // Undo brings the key back to where it was, then removes it.
     h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
     h.run_steps(2);
-    assert_eq!(h.state().doc.project.scene.gamma.keys, keys);
+    assert_eq!(h.state().document().project.scene.gamma.keys, keys);
     h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
     h.run_steps(2);
-    assert!(h.state().doc.project.scene.gamma.keys.is_empty());
-    let jaw2 = h.state().weights.get("jawOpen").copied().unwrap_or(0.0);
+    assert!(h.state().document().project.scene.gamma.keys.is_empty());
+    let jaw2 = h.state().weights().get("jawOpen").copied().unwrap_or(0.0);
     assert!((jaw2 - jaw0).abs() < 1e-6);
     // Redo twice, save, reopen: the same state.
     h.key_press_modifiers(Modifiers::COMMAND, Key::Y);
     h.key_press_modifiers(Modifiers::COMMAND, Key::Y);
     h.run_steps(2);
-    assert_eq!(h.state().doc.project.scene.gamma.keys, moved);
+    assert_eq!(h.state().document().project.scene.gamma.keys, moved);
     h.key_press_modifiers(Modifiers::COMMAND, Key::S);
     h.run_steps(2);
-    let scene = h.state().doc.project.scene.clone();
-    let settings = h.state().doc.project.settings.clone();
+    let scene = h.state().document().project.scene.clone();
+    let settings = h.state().document().project.settings.clone();
     drop(h);
     let h2 = harness(&fx);
-    assert_eq!(h2.state().doc.project.scene, scene);
-    assert_eq!(h2.state().doc.project.settings, settings);
-    assert!(!h2.state().doc.is_dirty());
+    assert_eq!(h2.state().document().project.scene, scene);
+    assert_eq!(h2.state().document().project.settings, settings);
+    assert!(!h2.state().document().is_dirty());
 }
 
 #[test]
@@ -125,27 +125,27 @@ fn keyboard_insert_select_delete() {
         face: false,
     });
     let mut h = harness(&fx);
-    h.state_mut().playback.seek(1.0);
+    h.state_mut().seek(1.0);
     h.run_steps(1);
     h.key_press(Key::I);
     h.run_steps(2);
-    assert_eq!(h.state().doc.project.scene.gamma.keys.len(), 1);
-    assert!(h.state().doc.is_dirty());
+    assert_eq!(h.state().document().project.scene.gamma.keys.len(), 1);
+    assert!(h.state().document().is_dirty());
     // I selected the new key; Del deletes it.
     h.key_press(Key::Delete);
     h.run_steps(2);
-    assert!(h.state().doc.project.scene.gamma.keys.is_empty());
+    assert!(h.state().document().project.scene.gamma.keys.is_empty());
     // Space plays on the silent clock.
     h.key_press(Key::Space);
     h.run_steps(1);
-    assert!(h.state().playback.is_playing());
+    assert!(h.state().playback().is_playing());
     fx.clock.advance(0.5);
     h.run_steps(1);
-    let t = h.state_mut().playback.position();
+    let t = h.state_mut().playhead();
     assert!((t - 1.5).abs() < 1e-6, "{t}");
     h.key_press(Key::Space);
     h.run_steps(1);
-    assert!(!h.state().playback.is_playing());
+    assert!(!h.state().playback().is_playing());
 }
 
 #[test]
@@ -157,8 +157,8 @@ fn snapshot_main_window() {
     let mut h = harness(&fx);
     {
         let app = h.state_mut();
-        app.playback.seek(0.52);
-        let scene = &mut app.doc.project.scene;
+        app.seek(0.52);
+        let scene = &mut app.document_mut().project.scene;
         for (t, v) in [(0.3, 1.0), (0.9, 1.4), (1.8, 0.7)] {
             scene.gamma.insert(kuchipaku_morph::Key {
                 t,
@@ -178,7 +178,7 @@ fn snapshot_main_window() {
             interp: kuchipaku_morph::Interp::Linear,
         });
         scene.emotions.insert("joy".into(), joy);
-        app.doc.project.settings.show_spectrogram = true;
+        app.document_mut().project.settings.show_spectrogram = true;
     }
     h.run_steps(3);
     h.snapshot("main_window");
@@ -200,7 +200,7 @@ fn snapshot_missing_files_and_help() {
     let mut h = harness_at(&fx, &path);
     let problems: Vec<_> = h
         .state()
-        .doc
+        .document()
         .problems
         .iter()
         .map(|(k, _)| k.label())
@@ -248,14 +248,17 @@ fn corrupt_and_future_projects_show_a_message_and_stay_untouched() {
         "shown in the UI"
     );
     // The open project is still the good one, and saving it does not touch the others.
-    assert_eq!(h.state().doc.path.as_deref(), Some(fx.project.as_path()));
+    assert_eq!(
+        h.state().document().path.as_deref(),
+        Some(fx.project.as_path())
+    );
     assert_eq!(std::fs::read_to_string(&future).expect("read"), future_text);
     // Undecodable audio: a message, no panic.
     let noise = fx.dir.path().join("noise.wav");
     std::fs::write(&noise, b"RIFF\x10\x00\x00\x00WAVEjunkjunkjunk").expect("write");
     h.state_mut().open(&noise);
     h.run_steps(2);
-    let problems = &h.state().doc.problems;
+    let problems = &h.state().document().problems;
     assert!(
         problems
             .iter()
@@ -266,7 +269,7 @@ fn corrupt_and_future_projects_show_a_message_and_stay_untouched() {
 
 #[test]
 fn exports_track_weights_gltf_and_png_frames() {
-    use kuchipaku_viewer::export::{self, ExportKind};
+    use kuchipaku_viewer::export::ExportKind;
     let fx = fixture(Line {
         alignment: true,
         face: true,
@@ -276,42 +279,35 @@ fn exports_track_weights_gltf_and_png_frames() {
         egui_wgpu::RendererOptions::PREDICTABLE,
     );
     let mut app = ViewerApp::new(config(&fx, &fx.project), Some(&rs));
-    app.doc.project.scene.gamma = kuchipaku_morph::Curve::constant(0.5);
+    app.edit("γ 0.5", |p| {
+        p.scene.gamma = kuchipaku_morph::Curve::constant(0.5)
+    });
     let out = fx.dir.path().join("out");
     std::fs::create_dir_all(&out).expect("mkdir");
-    let cam = app.face_view.camera;
-    let frames = app.doc.track.as_ref().expect("track").len();
+    let frames = app.document().track.as_ref().expect("track").len();
 
     let json = out.join("t.json");
-    export::run(
-        ExportKind::TrackJson,
-        &app.doc,
-        &json,
-        Some(&rs),
-        cam,
-        &app.control,
-    )
-    .expect("track json");
+    app.export(ExportKind::TrackJson, &json)
+        .expect("track json");
     let back = kuchipaku_analysis::Track::from_json(&std::fs::read_to_string(&json).expect("read"))
         .expect("parse");
     assert_eq!(back.len(), frames);
 
     let csv = out.join("w.csv");
-    export::run(
-        ExportKind::WeightsCsv,
-        &app.doc,
-        &csv,
-        Some(&rs),
-        cam,
-        &app.control,
-    )
-    .expect("weights csv");
+    app.export(ExportKind::WeightsCsv, &csv)
+        .expect("weights csv");
     let text = std::fs::read_to_string(&csv).expect("read");
     let header: Vec<&str> = text.lines().next().expect("header").split(',').collect();
     assert_eq!(&header[..2], ["frame", "time"]);
     assert_eq!(
         header.len(),
-        2 + app.doc.face.as_ref().expect("face").target_names().len()
+        2 + app
+            .document()
+            .face
+            .as_ref()
+            .expect("face")
+            .target_names()
+            .len()
     );
     assert_eq!(text.lines().count(), frames + 1);
     // γ = 0.5 halves the analysed jaw at the frame of the playhead's あ.
@@ -319,42 +315,31 @@ fn exports_track_weights_gltf_and_png_frames() {
         .iter()
         .position(|h| *h == "jawOpen")
         .expect("jawOpen column");
-    let n = app.doc.track.as_ref().expect("track").frame_at(0.52);
+    let n = app.document().track.as_ref().expect("track").frame_at(0.52);
     let row: Vec<&str> = text.lines().nth(n + 1).expect("row").split(',').collect();
     let jaw: f32 = row[jaw_col].parse().expect("number");
     let expected = app
-        .doc
-        .weights_at(app.doc.track.as_ref().expect("track").time(n))["jawOpen"];
+        .document()
+        .weights_at(app.document().track.as_ref().expect("track").time(n))["jawOpen"];
     assert!(
         (jaw - expected).abs() < 1e-3 && jaw > 0.0,
         "{jaw} vs {expected}"
     );
 
     let glb = out.join("face.glb");
-    export::run(
-        ExportKind::Gltf,
-        &app.doc,
-        &glb,
-        Some(&rs),
-        cam,
-        &app.control,
-    )
-    .expect("gltf");
+    app.export(ExportKind::Gltf, &glb).expect("gltf");
     let bytes = std::fs::read(&glb).expect("read glb");
     assert_eq!(&bytes[..4], b"glTF");
 
     // PNG frames: only a few, to keep the test quick.
-    app.doc.track.as_mut().expect("track").weights.truncate(3);
+    app.document_mut()
+        .track
+        .as_mut()
+        .expect("track")
+        .weights
+        .truncate(3);
     let dir = out.join("frames");
-    export::run(
-        ExportKind::PngFrames,
-        &app.doc,
-        &dir,
-        Some(&rs),
-        cam,
-        &app.control,
-    )
-    .expect("png frames");
+    app.export(ExportKind::PngFrames, &dir).expect("png frames");
     let img = image::open(dir.join("frame_00002.png"))
         .expect("png")
         .to_rgba8();
@@ -369,30 +354,19 @@ fn exports_track_weights_gltf_and_png_frames() {
 
     // ΔM as a control-point offset: the PNG frame changes and the glTF gains the point's
     // morph target, animated.
-    let face = app.doc.face.clone().expect("face");
+    let face = app.document().face.clone().expect("face");
     let lift = face.bounds.extent() * 0.03;
     let curves = [
         kuchipaku_morph::Curve::constant(0.0),
         kuchipaku_morph::Curve::constant(lift),
         kuchipaku_morph::Curve::constant(0.0),
     ];
-    app.doc.project.scene.control_tweaks.insert(0, curves);
-    let generation = app.doc.face_generation;
-    app.control.ensure(
-        Some((&face, generation)),
-        app.doc.mapping.as_ref(),
-        &app.doc.project.scene,
-    );
+    app.edit("lift point 0", |p| {
+        p.scene.control_tweaks.insert(0, curves);
+    });
     let tweaked = out.join("tweaked");
-    export::run(
-        ExportKind::PngFrames,
-        &app.doc,
-        &tweaked,
-        Some(&rs),
-        cam,
-        &app.control,
-    )
-    .expect("png frames with ΔM");
+    app.export(ExportKind::PngFrames, &tweaked)
+        .expect("png frames with ΔM");
     let moved = image::open(tweaked.join("frame_00002.png"))
         .expect("png")
         .to_rgba8();
@@ -406,15 +380,7 @@ fn exports_track_weights_gltf_and_png_frames() {
         "the tweak moves the lips in the PNG ({changed} pixels)"
     );
     let glb = out.join("tweaked.glb");
-    export::run(
-        ExportKind::Gltf,
-        &app.doc,
-        &glb,
-        Some(&rs),
-        cam,
-        &app.control,
-    )
-    .expect("gltf with ΔM");
+    app.export(ExportKind::Gltf, &glb).expect("gltf with ΔM");
     let exported = kuchipaku_morph::Face::load(&glb).expect("reads back");
     let k = exported
         .target_index("kuchipaku_control_0_y")
@@ -424,7 +390,7 @@ fn exports_track_weights_gltf_and_png_frames() {
         face.targets.len() + 1,
         "only the moved axis"
     );
-    let rig = app.control.rig().expect("rig");
+    let rig = app.control().rig().expect("rig");
     let v = rig.points[0].vertex;
     let i = exported.targets[k]
         .deltas
@@ -442,19 +408,19 @@ fn control_point_drag_keys_an_offset_and_undo_removes_it() {
         face: true,
     });
     let mut h = harness(&fx);
-    h.state_mut().playback.seek(0.52);
+    h.state_mut().seek(0.52);
     h.run_steps(2);
     let before_img = h.render().expect("render");
 
     h.get_by_label("Control points").click();
     h.run_steps(2);
-    assert!(h.state().control.enabled);
+    assert!(h.state().control().is_enabled());
     assert!(
-        h.state().control.error.is_none(),
+        h.state().control().error().is_none(),
         "{:?}",
-        h.state().control.error
+        h.state().control().error()
     );
-    let points = h.state().face_view.points.clone();
+    let points = h.state().face_view().points().to_vec();
     assert_eq!(points.len(), kuchipaku_viewer::control_mode::POINT_COUNT);
     // The lowest handle on screen: on the lower lip.
     let from = points
@@ -470,7 +436,7 @@ fn control_point_drag_keys_an_offset_and_undo_removes_it() {
     drag(&mut h, from, from + Vec2::new(0.0, 30.0));
 
     let app = h.state();
-    let tweaks = &app.doc.project.scene.control_tweaks;
+    let tweaks = &app.document().project.scene.control_tweaks;
     assert_eq!(tweaks.len(), 1, "one point keyed: {tweaks:?}");
     let (&j, curves) = tweaks.iter().next().expect("tweak");
     let t = kuchipaku_viewer::edit::snap_to_frame(0.52, 60.0);
@@ -485,12 +451,12 @@ fn control_point_drag_keys_an_offset_and_undo_removes_it() {
     let (dx, dy) = (curves[0].keys[0].value, curves[1].keys[0].value);
     assert!(dy < 0.0 && dx.abs() < dy.abs() * 0.2, "offset ({dx}, {dy})");
     assert_eq!(
-        app.history.undo_label(),
+        app.history().undo_label(),
         Some(format!("Move control point {j}").as_str())
     );
-    assert!(app.doc.is_dirty());
+    assert!(app.document().is_dirty());
     // The camera did not orbit while the point was dragged.
-    assert_eq!(app.face_view.camera, Default::default());
+    assert_eq!(app.face_view().camera(), Default::default());
 
     h.run_steps(2);
     h.snapshot("control_points");
@@ -519,9 +485,9 @@ fn control_point_drag_keys_an_offset_and_undo_removes_it() {
     // Reopened, the keyed offset deforms the face without the handles switched on.
     let reopened = harness(&fx);
     let mut reopened = reopened;
-    reopened.state_mut().playback.seek(0.52);
+    reopened.state_mut().seek(0.52);
     reopened.run_steps(3);
-    assert!(!reopened.state().control.enabled);
+    assert!(!reopened.state().control().is_enabled());
     let reopened_img = reopened.render().expect("render");
     let d = region_diff(&after_img, &reopened_img, around);
     assert!(d < 0.2, "the reopened face differs (mean diff {d})");
@@ -530,7 +496,7 @@ fn control_point_drag_keys_an_offset_and_undo_removes_it() {
     // Undo removes it, and the face is back.
     h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
     h.run_steps(3);
-    assert!(h.state().doc.project.scene.control_tweaks.is_empty());
+    assert!(h.state().document().project.scene.control_tweaks.is_empty());
     let undone_img = h.render().expect("render");
     let d = region_diff(&before_img, &undone_img, around);
     assert!(d < 0.2, "undo restores the mouth (mean diff {d})");
@@ -543,30 +509,30 @@ fn target_offset_lane_keys_a_weight_offset() {
         face: true,
     });
     let mut h = harness(&fx);
-    h.state_mut().playback.seek(0.52);
+    h.state_mut().seek(0.52);
     h.run_steps(2);
     let smile0 = h
         .state()
-        .weights
+        .weights()
         .get("mouthSmile_L")
         .copied()
         .unwrap_or(0.0);
     h.state_mut().add_target_tweak("mouthSmile_L");
     h.run_steps(2);
     let id = CurveId::Target("mouthSmile_L".into());
-    assert_eq!(h.state().timeline.active, id);
-    let lane = h.state().timeline.lane_rect(&id).expect("ΔM lane drawn");
-    let x = h.state().timeline.x_of(0.52).expect("axis");
+    assert_eq!(h.state().timeline().active(), &id);
+    let lane = h.state().timeline().lane_rect(&id).expect("ΔM lane drawn");
+    let x = h.state().timeline().x_of(0.52).expect("axis");
     // Lane range −1..1: three quarters up is +0.5.
     let y = lane.bottom() - 3.0 - 0.75 * (lane.height() - 6.0);
     double_click(&mut h, Pos2::new(x, y));
-    let keys = h.state().doc.project.scene.target_tweaks["mouthSmile_L"]
+    let keys = h.state().document().project.scene.target_tweaks["mouthSmile_L"]
         .keys
         .clone();
     assert_eq!(keys.len(), 1, "{keys:?}");
     assert!((keys[0].value - 0.5).abs() < 0.05, "{:?}", keys[0]);
     h.run_steps(2);
-    let smile1 = h.state().weights["mouthSmile_L"];
+    let smile1 = h.state().weights()["mouthSmile_L"];
     assert!(
         (smile1 - (smile0 + keys[0].value).clamp(0.0, 1.0)).abs() < 0.02,
         "mouthSmile_L {smile0} → {smile1}"
@@ -575,12 +541,12 @@ fn target_offset_lane_keys_a_weight_offset() {
     h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
     h.run_steps(2);
     assert!(
-        h.state().doc.project.scene.target_tweaks["mouthSmile_L"]
+        h.state().document().project.scene.target_tweaks["mouthSmile_L"]
             .keys
             .is_empty()
     );
     h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
     h.run_steps(2);
-    assert!(h.state().doc.project.scene.target_tweaks.is_empty());
-    assert!(h.state().timeline.lane_rect(&id).is_none());
+    assert!(h.state().document().project.scene.target_tweaks.is_empty());
+    assert!(h.state().timeline().lane_rect(&id).is_none());
 }

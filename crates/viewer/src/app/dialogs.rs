@@ -71,15 +71,7 @@ impl ViewerApp {
                 });
                 if let Some(p) = go {
                     keep = false;
-                    self.ensure_control_rig();
-                    match export::run(
-                        kind,
-                        &self.doc,
-                        &p,
-                        self.render_state.as_ref(),
-                        self.face_view.camera,
-                        &self.control,
-                    ) {
+                    match self.export(kind, &p) {
                         Ok(msg) => self.info(msg),
                         Err(e) => {
                             self.error(e.to_string());

@@ -5,7 +5,7 @@ use super::*;
 
 impl ViewerApp {
     /// The document and its history, for one action ([`Editor`]).
-    pub fn editor(&mut self) -> Editor<'_> {
+    pub(crate) fn editor(&mut self) -> Editor<'_> {
         Editor::new(&mut self.doc, &mut self.history)
     }
 

@@ -194,6 +194,21 @@ impl ViewerApp {
         }
     }
 
+    /// Exports the line as `kind` to `path`, seen from the face view's camera, with the
+    /// control-point rig built first (ΔM is in every output): what the Export dialog runs.
+    /// Returns the status line that says what was written.
+    pub fn export(&mut self, kind: export::ExportKind, path: &Path) -> crate::Result<String> {
+        self.ensure_control_rig();
+        export::run(
+            kind,
+            &self.doc,
+            path,
+            self.render_state.as_ref(),
+            self.face_view.camera,
+            &self.control,
+        )
+    }
+
     /// Deletes the recovery file when the document is clean (on a normal exit).
     pub fn on_exit(&mut self) {
         self.keep_take_on_exit();
