@@ -224,7 +224,7 @@ fn audio_alone_real_voices() {
     let mut sets = Vec::new();
     for (set, vowel, closure, closed) in [
         ("pdaa_powerlaw", 93.0, Some(93.3), 3.4),
-        ("commonvoice_ja", 76.5, Some(78.0), 11.8),
+        ("commonvoice_ja", 78.4, Some(78.0), 12.4),
         ("world_vaiueo", 98.0, None, 4.5),
     ] {
         let d = root.join(set);

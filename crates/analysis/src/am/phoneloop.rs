@@ -8,7 +8,9 @@
 //! [`Alignment`](crate::align::Alignment) that the timing model turns into mouth shapes, as it does a real aligner's.
 //!
 //! The loop's vowels and closures then get a second opinion from the bundled triphones
-//! ([`super::relabel`], on by default: [`LoopOptions::relabel`]).
+//! ([`super::relabel`], on by default: [`LoopOptions::relabel`]). Last, a brief consonant the
+//! loop held far longer than any is spoken gives the vowel it swallowed back
+//! ([`HELD_CONSONANT_MAX_S`]).
 
 use super::aligner::{AlignedPhone, DEFAULT_OFFSET_MS, PhoneAlignment, boundary_time};
 use super::decode::{Network, Node, SearchOptions, viterbi};
@@ -183,15 +185,23 @@ pub fn decode_features(
             log::info!("{source}: the model's front end is not the triphones'; phones as decoded");
         }
     }
+    // After the relabel: a consonant it made a closure stays whole.
+    let frames_of = |s: f64| (s / shift_s).round() as usize;
+    release_held_vowels(
+        &mut segs,
+        frames_of(HELD_CONSONANT_MAX_S),
+        frames_of(HELD_CONSONANT_KEEP_S),
+    );
     let phones = segs
         .into_iter()
         .zip(decoded)
         .map(|(g, s)| AlignedPhone {
             phone: g.phone,
-            start: time(s.start),
-            end: time(s.end),
-            frames: s.end - s.start,
-            // The loop's own score for the span.
+            start: time(g.start),
+            end: time(g.end),
+            frames: g.end - g.start,
+            // The loop's own score for the phone as decoded (before a held consonant gave its
+            // vowel back, see `release_held_vowels`).
             log_likelihood: s.score,
             misfit_per_frame: 0.0,
         })
@@ -203,9 +213,78 @@ pub fn decode_features(
     })
 }
 
+/// Consonants that are brief at any speaking rate: the flap, the glides, `n` and the voiced
+/// stops (20–80 ms in running speech). Closures (`m`, `b`, `p`: a held closure is a real one),
+/// fricatives and voiceless stops (their frication and closures may be long) are not in it.
+const BRIEF_CONSONANTS: [&str; 10] = ["r", "ry", "w", "y", "n", "ny", "d", "dy", "g", "gy"];
+
+/// A brief consonant decoded longer than this has swallowed the vowel it leads into (the
+/// monophones of a glide and of the vowel after it are alike: the loop heard `w` for 340 ms
+/// of "wa" on one real voice).
+pub const HELD_CONSONANT_MAX_S: f64 = 0.15;
+
+/// How much of such a consonant stays a consonant: its start, the rest goes to its vowel.
+pub const HELD_CONSONANT_KEEP_S: f64 = 0.06;
+
+/// Moves the boundary between a [`BRIEF_CONSONANTS`] consonant longer than `max` frames and the
+/// vowel after it to `keep` frames after the consonant's start: the vowel gets back what the
+/// consonant swallowed. Returns how many boundaries moved.
+fn release_held_vowels(segs: &mut [Segment], max: usize, keep: usize) -> usize {
+    let mut moved = 0;
+    for i in 1..segs.len() {
+        let (before, after) = segs.split_at_mut(i);
+        let (c, v) = (&mut before[i - 1], &mut after[0]);
+        if c.end - c.start > max
+            && BRIEF_CONSONANTS.contains(&c.phone.as_str())
+            && kind(&v.phone) == Kind::Vowel
+        {
+            c.end = c.start + keep;
+            v.start = c.end;
+            moved += 1;
+        }
+    }
+    moved
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn seg(phone: &str, start: usize, end: usize) -> Segment {
+        Segment {
+            phone: phone.into(),
+            start,
+            end,
+        }
+    }
+
+    #[test]
+    fn a_held_glide_gives_its_vowel_back_and_closures_stay() {
+        let mut segs = vec![
+            seg("o", 0, 10),
+            seg("w", 10, 44),
+            seg("a", 44, 50),
+            seg("b", 50, 70),
+            seg("o", 70, 80),
+            seg("r", 80, 95),
+            seg("a", 95, 100),
+            seg("n", 100, 120),
+            seg("N", 120, 130),
+        ];
+        assert_eq!(release_held_vowels(&mut segs, 15, 6), 1);
+        // The 340 ms glide keeps 60 ms; its vowel starts there.
+        assert_eq!((segs[1].start, segs[1].end), (10, 16));
+        assert_eq!((segs[2].start, segs[2].end), (16, 50));
+        // A long closure is a closure; a consonant of exactly the limit stays; a consonant not
+        // followed by a vowel has none to give back.
+        assert_eq!((segs[3].start, segs[3].end), (50, 70));
+        assert_eq!((segs[5].start, segs[5].end), (80, 95));
+        assert_eq!((segs[7].start, segs[7].end), (100, 120));
+        // Still contiguous.
+        for w in segs.windows(2) {
+            assert_eq!(w[0].end, w[1].start);
+        }
+    }
 
     #[test]
     fn syllables_follow_japanese_rules() {
