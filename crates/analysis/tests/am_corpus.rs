@@ -160,16 +160,16 @@ fn audio_alone_without_calibration_every_dev_speaker() {
     for (spk, acc) in &by {
         println!("audio alone, {spk}: {}", acc.show());
     }
-    // README: spk0 93.2, spk1 90.9, spk2 88.5, spk3 92.8 % right vowels.
+    // README: spk0 93.1, spk1 90.9, spk2 88.5, spk3 92.8 % right vowels.
     for (spk, v) in [
-        ("spk0", 91.2),
+        ("spk0", 91.1),
         ("spk1", 88.9),
         ("spk2", 86.5),
         ("spk3", 90.8),
     ] {
         let a = by[spk];
         assert!(a.vowel() >= v, "{spk}: {}", a.show());
-        // README: closures 92.3 / 90.4 / 93.0 / 91.8 %.
+        // README: closures 92.3 / 90.4 / 93.0 / 93.2 %.
         assert!(a.closure() >= 88.4, "{spk}: {}", a.show());
         assert!(a.false_closed() <= 4.0, "{spk}: {}", a.show());
     }
@@ -203,7 +203,7 @@ fn audio_alone_with_a_calibration_fuses_the_spectrum() {
     let all = by["all"];
     assert!(all.vowel() >= 92.2, "{}", all.show());
     assert!(
-        all.closure() >= 89.9 && all.false_closed() <= 4.0,
+        all.closure() >= 90.2 && all.false_closed() <= 4.0,
         "{}",
         all.show()
     );
@@ -248,8 +248,8 @@ fn audio_alone_real_voices() {
 }
 
 /// The same lines 20 dB quieter (re-quantised to 16 bits, so with 20 dB more quantisation noise
-/// relative to the speech) give the same vowels and open mouths within a point; closures move
-/// by 1.3 points (README), asserted within two.
+/// relative to the speech) give the same vowels, closures and open mouths within a point
+/// (README: 0.8, 0.6 and 0.3 points).
 #[test]
 fn a_quieter_recording_gives_the_same_track() {
     let dir = std::env::temp_dir().join(format!("kuchipaku-am-level-{}", std::process::id()));
@@ -291,5 +291,5 @@ fn a_quieter_recording_gives_the_same_track() {
     );
     assert!((loud.vowel() - quiet.vowel()).abs() <= 1.0);
     assert!((loud.false_closed() - quiet.false_closed()).abs() <= 1.0);
-    assert!((loud.closure() - quiet.closure()).abs() <= 2.0);
+    assert!((loud.closure() - quiet.closure()).abs() <= 1.0);
 }

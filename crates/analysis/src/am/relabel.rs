@@ -5,8 +5,9 @@
 //! tongue close shows mostly in the neighbouring vowels' transitions). [`relabel`] keeps the
 //! loop's segmentation and, left to right, gives each phone it re-examines the candidate whose
 //! triphone in its context, together with the neighbours' triphones in the contexts that
-//! candidate gives them, best explains the frames of the three phones (the loop's own choice
-//! keeps a small head start, [`LOOP_PRIOR`]). It costs a few Viterbi passes over short spans per
+//! candidate gives them, best explains the frames of the three phones (the loop's own vowel
+//! keeps a small head start, [`LOOP_PRIOR`]; its consonant none against the twin,
+//! [`TWIN_PRIOR`]). It costs a few Viterbi passes over short spans per
 //! phone, against a triphone loop's search over every phone in every context.
 //!
 //! Re-examined: every vowel (candidates: every vowel, short and long), and every consonant that
@@ -24,12 +25,20 @@ use super::phoneloop::{Kind, kind};
 use super::triphone::ContextModel;
 use rustc_hash::FxHashMap;
 
-/// The log-likelihood (natural log) a candidate must beat the loop's own phone by to replace it:
+/// The log-likelihood (natural log) a vowel must beat the loop's own vowel by to replace it:
 /// the loop's choice counts as evidence too, and a near tie leaves it alone, so that a small
 /// change in the signal (20 dB more quantisation noise) does not flip phones either way. Chosen
 /// among 0, 2, 5 and 10 on the development sets (corpus, realvoice): 5 kept the gains and the
 /// level test within a point.
 pub const LOOP_PRIOR: f32 = 5.0;
+
+/// The head start of the loop's own consonant against its lip-closing twin: none. Where the lips
+/// or the tongue closed is what the monophones cannot tell (the reason for asking the triphones),
+/// so the loop's pick carries no evidence, and a head start only passed its flips under a small
+/// change of the signal on. Chosen among 0, 2, 5 and 10 on the development sets: 0 gained
+/// closures (corpus 91.9 → 92.2 %) and brought the 20 dB-quieter corpus's closures within a
+/// point (1.6 → 0.6 points off), every other figure within 0.1.
+pub const TWIN_PRIOR: f32 = 0.0;
 
 /// One decoded phone: its name and its frames `start..end`.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -85,11 +94,11 @@ pub fn relabel(ctx: &ContextModel, frames: &[f32], dim: usize, segs: &mut [Segme
         .collect();
     let mut scores = Scores::new(ctx.packed(), frames, dim);
     for i in 0..segs.len() {
-        let candidates: &[&str] = if kind(&segs[i].phone) == Kind::Vowel {
-            &vowels
+        let (candidates, prior): (&[&str], f32) = if kind(&segs[i].phone) == Kind::Vowel {
+            (&vowels, LOOP_PRIOR)
         } else {
             match twins(&segs[i].phone) {
-                Some(pair) => pair,
+                Some(pair) => (pair, TWIN_PRIOR),
                 None => continue,
             }
         };
@@ -112,7 +121,7 @@ pub fn relabel(ctx: &ContextModel, frames: &[f32], dim: usize, segs: &mut [Segme
                 total += scores.span(model, h, segs[i + 1].start, segs[i + 1].end);
             }
             if v == segs[i].phone {
-                total += LOOP_PRIOR;
+                total += prior;
             }
             if total > best.map_or(f32::NEG_INFINITY, |b| b.0) {
                 best = Some((total, v));
