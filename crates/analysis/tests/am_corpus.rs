@@ -249,7 +249,8 @@ fn audio_alone_real_voices() {
 
 /// The same lines 20 dB quieter (re-quantised to 16 bits, so with 20 dB more quantisation noise
 /// relative to the speech) give the same vowels, closures and open mouths within a point
-/// (README: 0.8, 0.6 and 0.3 points).
+/// (README: 0.8, 0.6 and 0.3 points), with no calibration and with each speaker's calibration
+/// made at the clips' own level (0.5, 0.6 and 0.4).
 #[test]
 fn a_quieter_recording_gives_the_same_track() {
     let dir = std::env::temp_dir().join(format!("kuchipaku-am-level-{}", std::process::id()));
@@ -272,24 +273,41 @@ fn a_quieter_recording_gives_the_same_track() {
         }
         w.finalize().expect("wav");
     }
-    let score = |d: &Path| {
+    // Each speaker's calibration, made from its five vowels at their own level.
+    let calib: BTreeMap<String, Calibration> = ["spk0", "spk1", "spk2", "spk3"]
+        .into_iter()
+        .map(|spk| {
+            let v = |x: &str| c.join(format!("calib/{spk}_vowel_{x}.wav"));
+            let cal = Calibration::from_recordings([&v("a"), &v("i"), &v("u"), &v("e"), &v("o")])
+                .expect("calibration");
+            (spk.to_string(), cal)
+        })
+        .collect();
+    let score = |d: &Path, calibrated: bool| {
         let mut acc = Acc::default();
         for wav in &picked {
             let s = stem(wav);
             let truth = read_lab(&c.join(format!("truth/{s}.lab")));
-            let track = analyze(&d.join(format!("{s}.wav")), &opts100()).expect("track");
+            let spk = s.split('_').next().unwrap_or("");
+            let opts = AnalyzeOptions {
+                calibration: calibrated.then(|| calib[spk].clone()),
+                ..opts100()
+            };
+            let track = analyze(&d.join(format!("{s}.wav")), &opts).expect("track");
             acc.add(&score_csv(&truth, &csv_of(&track), 100.0));
         }
         acc
     };
-    let (loud, quiet) = (score(&c.join("wav")), score(&dir));
+    for calibrated in [false, true] {
+        let (loud, quiet) = (score(&c.join("wav"), calibrated), score(&dir, calibrated));
+        println!(
+            "calibrated {calibrated}: as recorded: {}\n20 dB down:  {}",
+            loud.show(),
+            quiet.show()
+        );
+        assert!((loud.vowel() - quiet.vowel()).abs() <= 1.0);
+        assert!((loud.false_closed() - quiet.false_closed()).abs() <= 1.0);
+        assert!((loud.closure() - quiet.closure()).abs() <= 1.0);
+    }
     let _ = std::fs::remove_dir_all(&dir);
-    println!(
-        "as recorded: {}\n20 dB down:  {}",
-        loud.show(),
-        quiet.show()
-    );
-    assert!((loud.vowel() - quiet.vowel()).abs() <= 1.0);
-    assert!((loud.false_closed() - quiet.false_closed()).abs() <= 1.0);
-    assert!((loud.closure() - quiet.closure()).abs() <= 1.0);
 }
