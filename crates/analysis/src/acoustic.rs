@@ -35,15 +35,48 @@ impl Default for AcousticOptions {
 /// Analyses a whole signal into a track with columns `a i u e o m_b_p`, frame `n` centred at
 /// `(n + 0.5)/fps`, weights in 0..=1 (never NaN) and loudness per frame.
 pub fn analyze_acoustic(audio: &Audio, opts: &AcousticOptions) -> Result<Track> {
-    let mut an = StreamAnalyzer::new(audio.sample_rate, opts.clone())?;
+    let mut an = AcousticBuilder::new(audio.sample_rate, opts)?;
     // In blocks, as a file is read: the analyser's buffers stay a block long, not the audio's
     // length (the same frames either way).
-    let mut frames = Vec::new();
     for block in audio.samples.chunks(BLOCK) {
-        frames.extend(an.push(block));
+        an.push(block);
     }
-    frames.extend(an.finish());
-    Ok(track_of(frames, audio.duration_s(), opts))
+    Ok(an.finish())
+}
+
+/// [`analyze_acoustic`] fed block by block (any block size, the same frames): what a caller
+/// that reads a file in passes uses.
+pub struct AcousticBuilder {
+    an: StreamAnalyzer,
+    frames: Vec<crate::stream::FrameWeights>,
+    samples: u64,
+    rate: u32,
+    opts: AcousticOptions,
+}
+
+impl AcousticBuilder {
+    pub fn new(sample_rate: u32, opts: &AcousticOptions) -> Result<Self> {
+        Ok(Self {
+            an: StreamAnalyzer::new(sample_rate, opts.clone())?,
+            frames: Vec::new(),
+            samples: 0,
+            rate: sample_rate,
+            opts: opts.clone(),
+        })
+    }
+
+    /// The next samples (mono, at the rate given).
+    pub fn push(&mut self, block: &[f32]) {
+        self.samples += block.len() as u64;
+        self.frames.extend(self.an.push(block));
+    }
+
+    /// The track of everything pushed.
+    pub fn finish(mut self) -> Track {
+        self.frames.extend(self.an.finish());
+        let duration = self.samples as f64 / f64::from(self.rate);
+        track_of(self.frames, duration, &self.opts)
+    }
 }
 
 /// [`analyze_acoustic`] on a file, read block by block: memory stays bounded by the track (a
@@ -51,19 +84,14 @@ pub fn analyze_acoustic(audio: &Audio, opts: &AcousticOptions) -> Result<Track> 
 /// reading the file whole.
 pub fn analyze_acoustic_file(path: &std::path::Path, opts: &AcousticOptions) -> Result<Track> {
     let mut reader = AudioReader::open(path)?;
-    let rate = reader.sample_rate();
-    let mut an = StreamAnalyzer::new(rate, opts.clone())?;
-    let mut frames = Vec::new();
-    let mut samples = 0u64;
+    let mut an = AcousticBuilder::new(reader.sample_rate(), opts)?;
     while let Some(block) = reader.next_block(BLOCK)? {
-        samples += block.len() as u64;
-        frames.extend(an.push(&block));
+        an.push(&block);
     }
-    if samples == 0 {
+    if an.samples == 0 {
         return Err(crate::audio::audio_err(path, "contains no audio samples"));
     }
-    frames.extend(an.finish());
-    Ok(track_of(frames, samples as f64 / f64::from(rate), opts))
+    Ok(an.finish())
 }
 
 /// Samples pushed into the analyser at a time.

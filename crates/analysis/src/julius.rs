@@ -42,32 +42,52 @@ fn invalid(s: i16) -> bool {
 /// The runs Julius's `strip_zero()` deletes from these samples (mixed 0 / −32767 runs count as
 /// one run, as in Julius).
 pub fn find_zero_runs(samples: &[i16]) -> Vec<ZeroRun> {
-    let mut out = Vec::new();
-    let mut start = None;
-    for (i, &s) in samples.iter().enumerate() {
-        match (invalid(s), start) {
-            (true, None) => start = Some(i),
-            (false, Some(b)) => {
-                if i - b >= STRIP_MIN_RUN {
-                    out.push(ZeroRun {
-                        start: b,
-                        len: i - b,
-                    });
+    let mut f = ZeroRunFinder::default();
+    f.push(samples);
+    f.finish()
+}
+
+/// [`find_zero_runs`] fed block by block.
+#[derive(Debug, Clone, Default)]
+pub struct ZeroRunFinder {
+    pos: usize,
+    start: Option<usize>,
+    out: Vec<ZeroRun>,
+}
+
+impl ZeroRunFinder {
+    /// The next samples.
+    pub fn push(&mut self, samples: &[i16]) {
+        for &s in samples {
+            match (invalid(s), self.start) {
+                (true, None) => self.start = Some(self.pos),
+                (false, Some(b)) => {
+                    if self.pos - b >= STRIP_MIN_RUN {
+                        self.out.push(ZeroRun {
+                            start: b,
+                            len: self.pos - b,
+                        });
+                    }
+                    self.start = None;
                 }
-                start = None;
+                _ => {}
             }
-            _ => {}
+            self.pos += 1;
         }
     }
-    if let Some(b) = start
-        && samples.len() - b >= STRIP_MIN_RUN
-    {
-        out.push(ZeroRun {
-            start: b,
-            len: samples.len() - b,
-        });
+
+    /// The runs of everything pushed.
+    pub fn finish(mut self) -> Vec<ZeroRun> {
+        if let Some(b) = self.start
+            && self.pos - b >= STRIP_MIN_RUN
+        {
+            self.out.push(ZeroRun {
+                start: b,
+                len: self.pos - b,
+            });
+        }
+        self.out
     }
-    out
 }
 
 /// What a zero-strip repair did.

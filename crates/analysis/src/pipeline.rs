@@ -4,11 +4,14 @@
 //! by content), repairs Julius's zero stripping if asked, and runs the timing model with the
 //! acoustic track informing vowel openness. Keys are reduced when `max_error` is given.
 
-use crate::acoustic::{AcousticOptions, analyze_acoustic};
+use crate::acoustic::AcousticOptions;
 use crate::align::Alignment;
 use crate::align::{Format, check_duration, read_alignment};
+use crate::am::aligner::{AlignOptions, align_features};
+use crate::am::mfcc::Features;
 use crate::am::model::AcousticModel;
-use crate::am::{aligner::AlignOptions, binhmm, kana, phoneloop::LoopOptions, recognize};
+use crate::am::phoneloop::{LoopOptions, decode_features};
+use crate::am::{binhmm, kana, recognize};
 use crate::calibration::Calibration;
 use crate::julius;
 use crate::keyframes::reduce;
@@ -18,6 +21,8 @@ use crate::track::{Track, TrackSource};
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+
+mod passes;
 
 /// Options of [`analyze`].
 #[derive(Debug, Clone)]
@@ -97,26 +102,6 @@ impl Default for AnalyzeOptions {
 /// Julius (and the segmentation-kit) only reads 16 kHz audio.
 const JULIUS_RATE: u32 = 16_000;
 
-/// The zero runs Julius deleted from this audio (as read, before any level change), and
-/// whether they are exact: the audio is the 16 kHz 16-bit mono WAV Julius read, whose samples
-/// come back exactly as 16-bit values. Otherwise they are found on a 16-bit rendering of the
-/// audio at 16 kHz.
-fn zero_runs(audio: &crate::audio::Audio) -> (Vec<julius::ZeroRun>, bool) {
-    let exact = audio.sample_rate == JULIUS_RATE && audio.source_bits == Some(16);
-    let at16 = if audio.sample_rate == JULIUS_RATE {
-        None
-    } else {
-        audio.resampled(JULIUS_RATE).ok()
-    };
-    let src = at16.as_ref().unwrap_or(audio);
-    let samples: Vec<i16> = src
-        .samples
-        .iter()
-        .map(|x| (f64::from(*x) * 32768.0).round().clamp(-32768.0, 32767.0) as i16)
-        .collect();
-    (julius::find_zero_runs(&samples), exact)
-}
-
 /// A track and what it was made from: the result of [`analyze_detailed`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Analysis {
@@ -146,43 +131,54 @@ pub fn analyze_detailed(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Anal
     {
         return Err(Error::Parameter(format!("max_error must be ≥ 0, got {e}")));
     }
-    // The audio is read once, its DC offset removed and brought to a standard level, so that a
-    // line recorded 40 dB quieter gives the same track: every threshold downstream is then relative to the speech.
-    let mut audio = crate::audio::read_audio(audio_path)?;
-    // An alignment file is read before the level change: Julius output needs the zero runs of
-    // the samples as read (only Julius output: other formats never pay for the scan).
+    // An alignment file is read first: Julius output needs the zero runs of the samples as read
+    // (only Julius output: other formats never pay for the scan).
     let file_al = opts
         .alignment
         .as_ref()
         .map(|p| read_alignment_file(p, opts))
         .transpose()?;
-    let runs = match &file_al {
-        Some((_, true)) => Some(zero_runs(&audio)),
-        _ => None,
+    let model: Option<&AcousticModel> =
+        if file_al.is_none() && (opts.transcript.is_some() || opts.phone_loop) {
+            Some(match &opts.model {
+                Some(m) => m,
+                None => binhmm::bundled()?,
+            })
+        } else {
+            None
+        };
+    let warp = if opts.transcript.is_some() {
+        AlignOptions::default().vtln
+    } else {
+        LoopOptions::default().vtln
     };
-    if opts.normalise_level {
-        // In place: the samples are owned, so no step copies them.
-        let mut samples = std::borrow::Cow::Owned(std::mem::take(&mut audio.samples));
-        recognize::normalise_level(&mut samples);
-        audio.samples = samples.into_owned();
-    }
-    let acoustic = analyze_acoustic(
-        &audio,
-        &AcousticOptions {
-            fps: opts.fps,
-            calibration: opts.calibration.clone(),
-            ..AcousticOptions::default()
+    // The audio is read in passes, its DC offset removed and brought to a standard level, so
+    // that a line recorded 40 dB quieter gives the same track (every threshold downstream is
+    // then relative to the speech), and the whole signal is never held (`passes`).
+    let acoustic_opts = AcousticOptions {
+        fps: opts.fps,
+        calibration: opts.calibration.clone(),
+        ..AcousticOptions::default()
+    };
+    let read = passes::read(
+        audio_path,
+        &passes::Wanted {
+            acoustic: &acoustic_opts,
+            normalise_level: opts.normalise_level,
+            zero_runs: matches!(&file_al, Some((_, true))),
+            model: model.map(|m| (m, warp)),
         },
     )?;
-    let duration = acoustic.duration_s;
+    let (acoustic, duration, runs) = (read.acoustic, read.duration_s, read.runs);
+    let features = read.features.zip(model);
     let timing = timing_options(opts)?;
     let al = match (&opts.alignment, file_al, &opts.transcript) {
         (Some(path), Some(file), _) => Some(alignment_file(
             audio_path, path, file, duration, &timing, opts, runs,
         )?),
-        (_, _, Some(t)) => Some(model_phones(&audio, audio_path, Some(t), opts)?),
+        (_, _, Some(t)) => Some(model_phones(features, duration, audio_path, Some(t))?),
         (_, _, None) if opts.phone_loop => {
-            let mut al = model_phones(&audio, audio_path, None, opts)?;
+            let mut al = model_phones(features, duration, audio_path, None)?;
             if opts.calibration.is_some() {
                 fuse_calibrated_vowels(&mut al, &acoustic);
             }
@@ -270,7 +266,7 @@ fn alignment_file(
     if is_julius {
         let (runs, exact) = match runs {
             Some(r) => r,
-            None => zero_runs(&crate::audio::read_audio(audio_path)?),
+            None => passes::scan(audio_path, true)?.runs.unwrap_or_default(),
         };
         if runs.is_empty() {
             // Nothing was stripped: the labels are on the audio's timeline already.
@@ -313,27 +309,43 @@ fn alignment_file(
     Ok(al)
 }
 
-/// Phones from the acoustic model: the transcript aligned, or the phone loop without one.
+/// Phones from the acoustic model: the transcript aligned, or the phone loop without one, on the
+/// model's `features` of the audio (`duration` seconds).
 fn model_phones(
-    audio: &crate::audio::Audio,
+    features: Option<(Features, &AcousticModel)>,
+    duration: f64,
     audio_path: &Path,
     transcript: Option<&TranscriptText>,
-    opts: &AnalyzeOptions,
 ) -> Result<Alignment> {
-    let model: &AcousticModel = match &opts.model {
-        Some(m) => m,
-        None => binhmm::bundled()?,
+    let Some((f, model)) = features else {
+        return Err(Error::Parameter(
+            "internal: the acoustic model's features were not made".into(),
+        ));
     };
     let source = audio_path.display().to_string();
     let phones = match transcript {
         Some(t) => {
             let tr = kana::parse(&t.text, &t.source)?;
-            let mut aligned =
-                recognize::align(model, audio, &tr, &AlignOptions::default(), &source)?;
+            let mut aligned = align_features(
+                model,
+                &f.data,
+                f.dim,
+                duration,
+                &recognize::words(&tr),
+                &AlignOptions::default(),
+                &source,
+            )?;
             aligned.warnings.splice(0..0, tr.warnings);
             aligned
         }
-        None => recognize::recognize(model, audio, &LoopOptions::default(), &source)?,
+        None => decode_features(
+            model,
+            &f.data,
+            f.dim,
+            duration,
+            &LoopOptions::default(),
+            &source,
+        )?,
     };
     for w in &phones.warnings {
         log::warn!("{w}");
@@ -397,8 +409,9 @@ mod tests {
         w.finalize().unwrap();
     }
 
-    /// The zero runs come from the audio the pipeline read once, and equal what Julius's own
-    /// 16-bit reader sees in the same file, to the sample.
+    /// The zero runs come from the pipeline's first pass over the audio, and equal what
+    /// Julius's own 16-bit reader sees in the same file, to the sample; found block by block,
+    /// the same runs as over the whole signal.
     #[test]
     fn zero_runs_from_the_one_read_equal_julius_reader() {
         let dir = std::env::temp_dir().join(format!("kp_zero_runs_{}", std::process::id()));
@@ -417,17 +430,21 @@ mod tests {
         assert_eq!(rate, JULIUS_RATE);
         let want = julius::find_zero_runs(&julius_view);
         assert_eq!(want.len(), 3, "{want:?}");
-        let audio = crate::audio::read_audio(&mono).unwrap();
-        assert_eq!(audio.source_bits, Some(16));
-        assert_eq!(zero_runs(&audio), (want.clone(), true));
+        assert_eq!(
+            passes::scan(&mono, true).unwrap().runs,
+            Some((want.clone(), true))
+        );
+        let mut finder = julius::ZeroRunFinder::default();
+        for block in julius_view.chunks(777) {
+            finder.push(block);
+        }
+        assert_eq!(finder.finish(), want);
 
         // Stereo (both channels alike) is downmixed: the same runs, no longer exact.
         let stereo: Vec<i16> = s.iter().flat_map(|v| [*v, *v]).collect();
         let st = dir.join("stereo.wav");
         write_wav(&st, &stereo, 2);
-        let audio = crate::audio::read_audio(&st).unwrap();
-        assert_eq!(audio.source_bits, None);
-        assert_eq!(zero_runs(&audio), (want, false));
+        assert_eq!(passes::scan(&st, true).unwrap().runs, Some((want, false)));
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

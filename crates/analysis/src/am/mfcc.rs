@@ -40,7 +40,7 @@ mod stream;
 
 pub use stream::{DEFAULT_CMN_WEIGHT, FrontendStream};
 
-use self::core::{Analyzer, Layout, normalise_log_energy, regression};
+use self::core::{Analyzer, Layout, Scratch, normalise_log_energy, regression};
 use super::model::{AnalysisConditions, ParamKind};
 use crate::audio::Audio;
 use crate::{Error, Result};
@@ -233,7 +233,24 @@ impl Frontend {
     /// model's rate, nominally in [-1, 1]; non-finite samples count as 0. Fewer samples than one
     /// window give no frames.
     pub fn batch(&self, samples: &[f32]) -> Features {
-        let mut st = self.statics(samples);
+        self.finish(self.statics(samples))
+    }
+
+    /// Static vectors fed block by block ([`StaticsBuilder::push`]): the same frames as
+    /// [`statics`](Self::statics) of the whole signal, holding only a window of samples.
+    pub fn statics_builder(&self) -> StaticsBuilder<'_> {
+        StaticsBuilder {
+            fe: self,
+            held: Vec::new(),
+            origin: 0,
+            out: Features::new(self.layout.baselen),
+            scratch: self.analyzer.scratch(),
+        }
+    }
+
+    /// The utterance steps of [`batch`](Self::batch) on its static vectors: energy
+    /// normalisation, deltas and accelerations, assembly and cepstral mean normalisation.
+    pub fn finish(&self, mut st: Features) -> Features {
         let l = self.layout;
         let b = l.baselen;
         let frames = st.len();
@@ -316,6 +333,110 @@ pub fn features(cond: &AnalysisConditions, audio: &Audio) -> Result<Features> {
     }
 }
 
+/// [`Frontend::statics`] block by block: each frame is computed once its window has arrived,
+/// and samples no later frame reads are let go.
+pub struct StaticsBuilder<'a> {
+    fe: &'a Frontend,
+    /// Samples from absolute index `origin` on.
+    held: Vec<f32>,
+    origin: usize,
+    out: Features,
+    scratch: Scratch,
+}
+
+impl StaticsBuilder<'_> {
+    /// Appends the next samples of the signal (any block size).
+    pub fn push(&mut self, block: &[f32]) {
+        let (window, shift) = (self.fe.cond.window, self.fe.cond.shift);
+        self.held.extend_from_slice(block);
+        let b = self.fe.layout.baselen;
+        loop {
+            let start = self.out.len() * shift;
+            if start + window > self.origin + self.held.len() {
+                break;
+            }
+            let at = start - self.origin;
+            let n = self.out.data.len();
+            self.out.data.resize(n + b, 0.0);
+            self.fe.analyzer.compute(
+                &self.held[at..at + window],
+                &mut self.out.data[n..],
+                &mut self.scratch,
+            );
+        }
+        // Keep what the next frame starts at and after.
+        let next = (self.out.len() * shift).saturating_sub(self.origin);
+        if next > 0 && next >= self.held.len() / 2 {
+            let next = next.min(self.held.len());
+            self.held.drain(..next);
+            self.origin += next;
+        }
+    }
+
+    /// The static vectors of everything pushed.
+    pub fn finish(self) -> Features {
+        self.out
+    }
+}
+
+/// Frame levels for [`level_gain`], fed block by block: the RMS of every 400-sample frame
+/// every 160 samples (one frame of everything when the signal is no longer than a frame).
+#[derive(Debug, Clone, Default)]
+pub struct LevelMeter {
+    held: Vec<f32>,
+    origin: usize,
+    next: usize,
+    total: usize,
+    levels: Vec<f64>,
+}
+
+const LEVEL_WIN: usize = 400;
+const LEVEL_HOP: usize = 160;
+
+fn frame_rms(s: &[f32]) -> f64 {
+    let e: f64 = s
+        .iter()
+        .filter(|v| v.is_finite())
+        .map(|v| f64::from(*v) * f64::from(*v))
+        .sum();
+    (e / s.len().max(1) as f64).sqrt()
+}
+
+impl LevelMeter {
+    /// Appends the next samples.
+    pub fn push(&mut self, block: &[f32]) {
+        self.held.extend_from_slice(block);
+        self.total += block.len();
+        while self.next + LEVEL_WIN <= self.total {
+            let at = self.next - self.origin;
+            self.levels.push(frame_rms(&self.held[at..at + LEVEL_WIN]));
+            self.next += LEVEL_HOP;
+        }
+        // A signal no longer than a frame is measured whole: keep it until it is longer.
+        let drop = (self.next - self.origin).min(self.held.len());
+        if self.total > LEVEL_WIN && drop >= self.held.len() / 2 {
+            self.held.drain(..drop);
+            self.origin += drop;
+        }
+    }
+
+    /// The gain that brings the 95th-percentile frame to [`STANDARD_LEVEL_DBFS`] (1 for
+    /// silent or empty input).
+    pub fn gain(mut self) -> f32 {
+        if self.total <= LEVEL_WIN {
+            self.levels = vec![frame_rms(&self.held)];
+        }
+        let mut levels = self.levels;
+        levels.sort_by(f64::total_cmp);
+        let p95 = levels[((levels.len() - 1) as f64 * 0.95).round() as usize];
+        if p95.is_nan() || p95 <= 1e-9 {
+            return 1.0;
+        }
+        let target = 10f64.powf(f64::from(STANDARD_LEVEL_DBFS) / 20.0);
+        (target / p95) as f32
+    }
+}
+
 /// The level [`level_gain`] brings loud frames to: −20 dBFS RMS.
 pub const STANDARD_LEVEL_DBFS: f32 = -20.0;
 
@@ -326,30 +447,9 @@ pub const STANDARD_LEVEL_DBFS: f32 = -20.0;
 /// scale) bites, i.e. in very quiet frames; bringing the speech to a standard level first makes
 /// that floor sit at the same place relative to the speech for every recording.
 pub fn level_gain(samples: &[f32]) -> f32 {
-    const WIN: usize = 400;
-    const HOP: usize = 160;
-    let rms = |s: &[f32]| -> f64 {
-        let e: f64 = s
-            .iter()
-            .filter(|v| v.is_finite())
-            .map(|v| f64::from(*v) * f64::from(*v))
-            .sum();
-        (e / s.len().max(1) as f64).sqrt()
-    };
-    let mut levels: Vec<f64> = if samples.len() <= WIN {
-        vec![rms(samples)]
-    } else {
-        (0..=(samples.len() - WIN) / HOP)
-            .map(|i| rms(&samples[i * HOP..i * HOP + WIN]))
-            .collect()
-    };
-    levels.sort_by(f64::total_cmp);
-    let p95 = levels[((levels.len() - 1) as f64 * 0.95).round() as usize];
-    if p95.is_nan() || p95 <= 1e-9 {
-        return 1.0;
-    }
-    let target = 10f64.powf(f64::from(STANDARD_LEVEL_DBFS) / 20.0);
-    (target / p95) as f32
+    let mut m = LevelMeter::default();
+    m.push(samples);
+    m.gain()
 }
 
 #[cfg(test)]

@@ -46,18 +46,80 @@ pub fn features(model: &AcousticModel, audio: &Audio, vtln: bool) -> Result<Feat
 /// and borrowed samples are copied only when a step changes them. Clipping is not a concern:
 /// the analyses work on the float values.
 pub fn normalise_level(samples: &mut Cow<'_, [f32]>) {
-    if samples.is_empty() {
-        return;
+    let mut dc = DcMeter::default();
+    dc.push(samples);
+    let mut level = Levelling {
+        dc: dc.offset(),
+        gain: None,
+    };
+    let mut meter = mfcc::LevelMeter::default();
+    let mut buf = Vec::new();
+    for block in samples.chunks(1 << 16) {
+        buf.clear();
+        buf.extend_from_slice(block);
+        level.apply(&mut buf);
+        meter.push(&buf);
     }
-    let mean = (samples.iter().map(|s| f64::from(*s)).sum::<f64>() / samples.len() as f64) as f32;
-    // Only an offset that matters (above −60 dBFS) is taken out: below that the front end's
-    // per-frame pre-emphasis removes it anyway, and Julius's features stay exactly Julius's.
-    if mean.abs() > 1e-3 {
-        samples.to_mut().iter_mut().for_each(|s| *s -= mean);
+    level.gain = gain_step(meter.gain());
+    if level.changes() {
+        level.apply(samples.to_mut());
     }
-    let gain = mfcc::level_gain(samples);
-    if (gain - 1.0).abs() > 1e-4 {
-        samples.to_mut().iter_mut().for_each(|s| *s *= gain);
+}
+
+/// The two steps of [`normalise_level`] once measured: the offset taken out, then the gain
+/// (`None`: the step changes nothing). Applied block by block, the same values as on the whole.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Levelling {
+    pub dc: Option<f32>,
+    pub gain: Option<f32>,
+}
+
+impl Levelling {
+    /// Whether either step changes a sample.
+    pub fn changes(&self) -> bool {
+        self.dc.is_some() || self.gain.is_some()
+    }
+
+    /// The offset out, then the gain, in place.
+    pub fn apply(&self, samples: &mut [f32]) {
+        if let Some(m) = self.dc {
+            samples.iter_mut().for_each(|s| *s -= m);
+        }
+        if let Some(g) = self.gain {
+            samples.iter_mut().for_each(|s| *s *= g);
+        }
+    }
+}
+
+/// The gain step of a measured gain: none when it is 1 within 10⁻⁴.
+pub fn gain_step(gain: f32) -> Option<f32> {
+    ((gain - 1.0).abs() > 1e-4).then_some(gain)
+}
+
+/// The signal's mean, fed block by block, for [`Levelling::dc`].
+#[derive(Debug, Clone, Copy, Default)]
+pub struct DcMeter {
+    sum: f64,
+    n: usize,
+}
+
+impl DcMeter {
+    pub fn push(&mut self, block: &[f32]) {
+        // In order, one sample at a time: the same sum as over the whole signal.
+        for s in block {
+            self.sum += f64::from(*s);
+        }
+        self.n += block.len();
+    }
+
+    /// The offset to take out: the mean, when above −60 dBFS. Below that the front end's
+    /// per-frame pre-emphasis removes it anyway, and Julius's features stay exactly Julius's.
+    pub fn offset(&self) -> Option<f32> {
+        if self.n == 0 {
+            return None;
+        }
+        let mean = (self.sum / self.n as f64) as f32;
+        (mean.abs() > 1e-3).then_some(mean)
     }
 }
 

@@ -22,11 +22,16 @@ pub const COARSE: [f64; 8] = [0.80, 0.87, 0.94, 1.0, 1.07, 1.15, 1.24, 1.34];
 const MAX_FRAMES: usize = 300;
 
 /// At most this much of a long recording (its middle) is searched: one voice per file.
-const MAX_EXCERPT_S: f64 = 10.0;
+pub const MAX_EXCERPT_S: f64 = 10.0;
+
+/// How many samples at `rate` the search reads at most (the middle [`MAX_EXCERPT_S`]).
+pub fn excerpt_len(rate: u32) -> usize {
+    (MAX_EXCERPT_S * f64::from(rate)) as usize
+}
 
 /// The voice's warp factor (1 = the model's average voice) for samples at the model's rate.
 pub fn estimate(model: &AcousticModel, samples: &[f32]) -> Result<f64> {
-    let max = (MAX_EXCERPT_S * f64::from(model.conditions.sample_rate)) as usize;
+    let max = excerpt_len(model.conditions.sample_rate);
     let samples = if samples.len() > max {
         let start = (samples.len() - max) / 2;
         &samples[start..start + max]
