@@ -175,13 +175,9 @@ fn audio_alone_without_calibration_every_dev_speaker() {
     }
 }
 
-/// Audio alone with each speaker's five-vowel calibration: the phone loop's timing and closures
-/// with the calibrated spectrum's vowels (README: 94.2 %, spk0–3 96.4 / 93.8 / 91.1 / 95.1 %),
-/// at least as good as the calibrated spectral path alone (89.9 %).
-#[test]
-fn audio_alone_with_a_calibration_fuses_the_spectrum() {
-    let c = corpus();
-    let calib: BTreeMap<String, Calibration> = ["spk0", "spk1", "spk2", "spk3"]
+/// Each dev speaker's calibration, made from its five vowel clips at their own level.
+fn calibrations(c: &Path) -> BTreeMap<String, Calibration> {
+    ["spk0", "spk1", "spk2", "spk3"]
         .into_iter()
         .map(|spk| {
             let v = |x: &str| c.join(format!("calib/{spk}_vowel_{x}.wav"));
@@ -189,7 +185,16 @@ fn audio_alone_with_a_calibration_fuses_the_spectrum() {
                 .expect("calibration");
             (spk.to_string(), cal)
         })
-        .collect();
+        .collect()
+}
+
+/// Audio alone with each speaker's five-vowel calibration: the phone loop's timing and closures
+/// with the calibrated spectrum's vowels (README: 94.2 %, spk0–3 96.4 / 93.8 / 91.1 / 95.1 %),
+/// at least as good as the calibrated spectral path alone (89.9 %).
+#[test]
+fn audio_alone_with_a_calibration_fuses_the_spectrum() {
+    let c = corpus();
+    let calib = calibrations(&c);
     let by = score_set(&c.join("wav"), &c.join("truth"), 100.0, |wav| {
         let spk = stem(wav).split('_').next().unwrap_or("").to_string();
         AnalyzeOptions {
@@ -273,16 +278,7 @@ fn a_quieter_recording_gives_the_same_track() {
         }
         w.finalize().expect("wav");
     }
-    // Each speaker's calibration, made from its five vowels at their own level.
-    let calib: BTreeMap<String, Calibration> = ["spk0", "spk1", "spk2", "spk3"]
-        .into_iter()
-        .map(|spk| {
-            let v = |x: &str| c.join(format!("calib/{spk}_vowel_{x}.wav"));
-            let cal = Calibration::from_recordings([&v("a"), &v("i"), &v("u"), &v("e"), &v("o")])
-                .expect("calibration");
-            (spk.to_string(), cal)
-        })
-        .collect();
+    let calib = calibrations(&c);
     let score = |d: &Path, calibrated: bool| {
         let mut acc = Acc::default();
         for wav in &picked {
