@@ -37,7 +37,7 @@ mod frames;
 mod gate;
 mod polyphase;
 mod qcp;
-mod span;
+pub(crate) mod span;
 
 use crate::audio::{Audio, AudioReader, audio_err};
 use crate::frame::{frame_centre, gaussian_window, pre_emphasize};

@@ -43,6 +43,7 @@ pub use stream::{DEFAULT_CMN_WEIGHT, FrontendStream};
 use self::core::{Analyzer, Layout, Scratch, normalise_log_energy, regression};
 use super::model::{AnalysisConditions, ParamKind};
 use crate::audio::Audio;
+use crate::formant::span::Window;
 use crate::{Error, Result};
 
 /// Feature vectors of `dim` values each, frame after frame, in one flat buffer.
@@ -241,8 +242,7 @@ impl Frontend {
     pub fn statics_builder(&self) -> StaticsBuilder<'_> {
         StaticsBuilder {
             fe: self,
-            held: Vec::new(),
-            origin: 0,
+            held: Window::default(),
             out: Features::new(self.layout.baselen),
             scratch: self.analyzer.scratch(),
         }
@@ -337,9 +337,7 @@ pub fn features(cond: &AnalysisConditions, audio: &Audio) -> Result<Features> {
 /// and samples no later frame reads are let go.
 pub struct StaticsBuilder<'a> {
     fe: &'a Frontend,
-    /// Samples from absolute index `origin` on.
-    held: Vec<f32>,
-    origin: usize,
+    held: Window,
     out: Features,
     scratch: Scratch,
 }
@@ -348,29 +346,17 @@ impl StaticsBuilder<'_> {
     /// Appends the next samples of the signal (any block size).
     pub fn push(&mut self, block: &[f32]) {
         let (window, shift) = (self.fe.cond.window, self.fe.cond.shift);
-        self.held.extend_from_slice(block);
         let b = self.fe.layout.baselen;
-        loop {
-            let start = self.out.len() * shift;
-            if start + window > self.origin + self.held.len() {
-                break;
-            }
-            let at = start - self.origin;
+        self.held.push(block);
+        let held = self.held.span(self.held.end());
+        while let Some(frame) = held.slice((self.out.len() * shift) as isize, window) {
             let n = self.out.data.len();
             self.out.data.resize(n + b, 0.0);
-            self.fe.analyzer.compute(
-                &self.held[at..at + window],
-                &mut self.out.data[n..],
-                &mut self.scratch,
-            );
+            self.fe
+                .analyzer
+                .compute(frame, &mut self.out.data[n..], &mut self.scratch);
         }
-        // Keep what the next frame starts at and after.
-        let next = (self.out.len() * shift).saturating_sub(self.origin);
-        if next > 0 && next >= self.held.len() / 2 {
-            let next = next.min(self.held.len());
-            self.held.drain(..next);
-            self.origin += next;
-        }
+        self.held.forget_before(self.out.len() * shift);
     }
 
     /// The static vectors of everything pushed.
@@ -381,12 +367,11 @@ impl StaticsBuilder<'_> {
 
 /// Frame levels for [`level_gain`], fed block by block: the RMS of every 400-sample frame
 /// every 160 samples (one frame of everything when the signal is no longer than a frame).
-#[derive(Debug, Clone, Default)]
+#[derive(Default)]
 pub struct LevelMeter {
-    held: Vec<f32>,
-    origin: usize,
+    held: Window,
+    /// Start of the next frame.
     next: usize,
-    total: usize,
     levels: Vec<f64>,
 }
 
@@ -405,28 +390,26 @@ fn frame_rms(s: &[f32]) -> f64 {
 impl LevelMeter {
     /// Appends the next samples.
     pub fn push(&mut self, block: &[f32]) {
-        self.held.extend_from_slice(block);
-        self.total += block.len();
-        while self.next + LEVEL_WIN <= self.total {
-            let at = self.next - self.origin;
-            self.levels.push(frame_rms(&self.held[at..at + LEVEL_WIN]));
+        self.held.push(block);
+        let held = self.held.span(self.held.end());
+        while let Some(frame) = held.slice(self.next as isize, LEVEL_WIN) {
+            self.levels.push(frame_rms(frame));
             self.next += LEVEL_HOP;
         }
-        // A signal no longer than a frame is measured whole: keep it until it is longer.
-        let drop = (self.next - self.origin).min(self.held.len());
-        if self.total > LEVEL_WIN && drop >= self.held.len() / 2 {
-            self.held.drain(..drop);
-            self.origin += drop;
-        }
+        // Until a first frame is complete nothing is let go: a signal no longer than a frame
+        // is measured whole.
+        self.held.forget_before(self.next);
     }
 
     /// The gain that brings the 95th-percentile frame to [`STANDARD_LEVEL_DBFS`] (1 for
     /// silent or empty input).
-    pub fn gain(mut self) -> f32 {
-        if self.total <= LEVEL_WIN {
-            self.levels = vec![frame_rms(&self.held)];
-        }
-        let mut levels = self.levels;
+    pub fn gain(self) -> f32 {
+        let end = self.held.end();
+        let mut levels = if end <= LEVEL_WIN {
+            vec![frame_rms(self.held.span(end).slice(0, end).unwrap_or(&[]))]
+        } else {
+            self.levels
+        };
         levels.sort_by(f64::total_cmp);
         let p95 = levels[((levels.len() - 1) as f64 * 0.95).round() as usize];
         if p95.is_nan() || p95 <= 1e-9 {

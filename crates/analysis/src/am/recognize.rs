@@ -48,21 +48,19 @@ pub fn features(model: &AcousticModel, audio: &Audio, vtln: bool) -> Result<Feat
 pub fn normalise_level(samples: &mut Cow<'_, [f32]>) {
     let mut dc = DcMeter::default();
     dc.push(samples);
-    let mut level = Levelling {
+    let offset = Levelling {
         dc: dc.offset(),
         gain: None,
     };
-    let mut meter = mfcc::LevelMeter::default();
-    let mut buf = Vec::new();
-    for block in samples.chunks(1 << 16) {
-        buf.clear();
-        buf.extend_from_slice(block);
-        level.apply(&mut buf);
-        meter.push(&buf);
+    if offset.changes() {
+        offset.apply(samples.to_mut());
     }
-    level.gain = gain_step(meter.gain());
-    if level.changes() {
-        level.apply(samples.to_mut());
+    let gain = Levelling {
+        dc: None,
+        gain: gain_step(mfcc::level_gain(samples)),
+    };
+    if gain.changes() {
+        gain.apply(samples.to_mut());
     }
 }
 
@@ -112,10 +110,20 @@ impl DcMeter {
         self.n += block.len();
     }
 
+    /// Samples pushed.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// Whether nothing was pushed.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
     /// The offset to take out: the mean, when above −60 dBFS. Below that the front end's
     /// per-frame pre-emphasis removes it anyway, and Julius's features stay exactly Julius's.
     pub fn offset(&self) -> Option<f32> {
-        if self.n == 0 {
+        if self.is_empty() {
             return None;
         }
         let mean = (self.sum / self.n as f64) as f32;

@@ -22,22 +22,23 @@ pub const COARSE: [f64; 8] = [0.80, 0.87, 0.94, 1.0, 1.07, 1.15, 1.24, 1.34];
 const MAX_FRAMES: usize = 300;
 
 /// At most this much of a long recording (its middle) is searched: one voice per file.
-pub const MAX_EXCERPT_S: f64 = 10.0;
+const MAX_EXCERPT_S: f64 = 10.0;
 
-/// How many samples at `rate` the search reads at most (the middle [`MAX_EXCERPT_S`]).
-pub fn excerpt_len(rate: u32) -> usize {
-    (MAX_EXCERPT_S * f64::from(rate)) as usize
+/// The samples of a signal of `len` samples at `rate` that the search reads: its middle
+/// [`MAX_EXCERPT_S`], or all of it when shorter.
+pub fn excerpt(len: usize, rate: u32) -> std::ops::Range<usize> {
+    let max = (MAX_EXCERPT_S * f64::from(rate)) as usize;
+    if len > max {
+        let start = (len - max) / 2;
+        start..start + max
+    } else {
+        0..len
+    }
 }
 
 /// The voice's warp factor (1 = the model's average voice) for samples at the model's rate.
 pub fn estimate(model: &AcousticModel, samples: &[f32]) -> Result<f64> {
-    let max = excerpt_len(model.conditions.sample_rate);
-    let samples = if samples.len() > max {
-        let start = (samples.len() - max) / 2;
-        &samples[start..start + max]
-    } else {
-        samples
-    };
+    let samples = &samples[excerpt(samples.len(), model.conditions.sample_rate)];
     let fe = Frontend::new(&model.conditions)?;
     let packed = PackedModel::new(model);
     // States of the pause models, so that silence does not decide the warp.

@@ -82,7 +82,7 @@ impl Window {
         self.base + self.buf.len()
     }
 
-    #[cfg(test)]
+    /// Appends samples at the end.
     pub fn push(&mut self, samples: &[f32]) {
         self.buf.extend_from_slice(samples);
     }

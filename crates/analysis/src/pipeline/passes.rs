@@ -60,7 +60,7 @@ pub(super) struct Wanted<'a> {
 /// Pass 1: the samples as read.
 pub(super) struct Scan {
     pub rate: u32,
-    pub len: usize,
+    /// The samples' mean and how many there are.
     pub dc: DcMeter,
     /// See [`Read::runs`].
     pub runs: Option<(Vec<ZeroRun>, bool)>,
@@ -74,7 +74,6 @@ pub(super) fn scan(path: &Path, zero_runs: bool) -> Result<Scan> {
     let rate = reader.sample_rate();
     let exact = rate == JULIUS_RATE && reader.int_bits() == Some(16) && reader.channels() == 1;
     let mut dc = DcMeter::default();
-    let mut len = 0usize;
     let mut runs = zero_runs
         .then(|| -> Result<_> {
             Ok((
@@ -89,13 +88,12 @@ pub(super) fn scan(path: &Path, zero_runs: bool) -> Result<Scan> {
         if reader.read_into(BLOCK, &mut block)? == 0 {
             break;
         }
-        len += block.len();
         dc.push(&block);
         if let Some((finder, rs)) = runs.as_mut() {
             finder.push(&as_i16(&rs.push(&block)?));
         }
     }
-    if len == 0 {
+    if dc.is_empty() {
         return Err(audio_err(path, "contains no audio samples"));
     }
     let runs = match runs {
@@ -105,22 +103,12 @@ pub(super) fn scan(path: &Path, zero_runs: bool) -> Result<Scan> {
         }
         None => None,
     };
-    Ok(Scan {
-        rate,
-        len,
-        dc,
-        runs,
-    })
+    Ok(Scan { rate, dc, runs })
 }
 
 /// Reads `path` in passes (see the module docs).
 pub(super) fn read(path: &Path, want: &Wanted<'_>) -> Result<Read> {
-    let Scan {
-        rate,
-        len,
-        dc,
-        runs,
-    } = scan(path, want.zero_runs)?;
+    let Scan { rate, dc, runs } = scan(path, want.zero_runs)?;
 
     // 2. The level at the file's rate.
     let mut file = Levelling::default();
@@ -146,15 +134,13 @@ pub(super) fn read(path: &Path, want: &Wanted<'_>) -> Result<Read> {
         }
         Some((model, warp)) => {
             let to = (model.conditions.sample_rate, Levelling::default());
-            let mut dc = DcMeter::default();
-            let mut model_len = 0usize;
+            let mut model_dc = DcMeter::default();
             pass(path, file, Some(to), |_, m| {
-                dc.push(m);
-                model_len += m.len();
+                model_dc.push(m);
                 true
             })?;
             let mut level = Levelling {
-                dc: dc.offset(),
+                dc: model_dc.offset(),
                 gain: None,
             };
             let mut meter = LevelMeter::default();
@@ -164,7 +150,7 @@ pub(super) fn read(path: &Path, want: &Wanted<'_>) -> Result<Read> {
             })?;
             level.gain = gain_step(meter.gain());
             let warp = if warp {
-                let excerpt = middle(path, file, (to.0, level), model_len, model)?;
+                let excerpt = middle(path, file, (to.0, level), model_dc.len())?;
                 vtln::estimate(model, &excerpt)?
             } else {
                 1.0
@@ -185,26 +171,19 @@ pub(super) fn read(path: &Path, want: &Wanted<'_>) -> Result<Read> {
         acoustic: acoustic.finish(),
         features,
         runs,
-        duration_s: len as f64 / f64::from(rate),
+        duration_s: dc.len() as f64 / f64::from(rate),
     })
 }
 
-/// The part of the model-rate signal that [`vtln::estimate`] searches: its middle
-/// [`vtln::MAX_EXCERPT_S`] (all of it when shorter), read up to its end and no further.
+/// The part of the model-rate signal that [`vtln::estimate`] searches ([`vtln::excerpt`]),
+/// read up to its end and no further.
 fn middle(
     path: &Path,
     file: Levelling,
     to: (u32, Levelling),
     model_len: usize,
-    model: &AcousticModel,
 ) -> Result<Vec<f32>> {
-    let max = vtln::excerpt_len(model.conditions.sample_rate);
-    let (start, end) = if model_len > max {
-        let start = (model_len - max) / 2;
-        (start, start + max)
-    } else {
-        (0, model_len)
-    };
+    let std::ops::Range { start, end } = vtln::excerpt(model_len, to.0);
     let mut out = Vec::with_capacity(end - start);
     let mut at = 0usize;
     pass(path, file, Some(to), |_, m| {
@@ -242,11 +221,12 @@ fn pass(
         file.apply(&mut block);
         let go = match (to, rs.as_mut()) {
             (None, _) => f(&block, &[]),
-            (Some((_, level)), None) => {
+            (Some((_, level)), None) if level.changes() => {
                 let mut m = block.clone();
                 level.apply(&mut m);
                 f(&block, &m)
             }
+            (Some(_), None) => f(&block, &block),
             (Some((_, level)), Some(rs)) => {
                 let mut m = rs.push(&block)?;
                 level.apply(&mut m);
