@@ -3,7 +3,8 @@
 //!
 //! The loop allows what Japanese allows: a consonant is followed by a vowel (`q`, the geminate,
 //! by a consonant); vowels, `N` and pauses by anything; `silB` opens and `silE` closes the
-//! utterance, `sp` is a pause inside it. Every phone entered pays an insertion penalty, which
+//! utterance, `sp` is a pause inside it (a pause of digital silence takes `silE`'s model, see
+//! [`network`]). Every phone entered pays an insertion penalty, which
 //! keeps the decoder from splitting vowels into runs of short phones. The result is an ordinary
 //! [`Alignment`](crate::align::Alignment) that the timing model turns into mouth shapes, as it does a real aligner's.
 //!
@@ -93,7 +94,20 @@ fn may_follow(a: Kind, b: Kind) -> bool {
     }
 }
 
-/// The phone-loop network over every model in `model` (silB/silE required).
+/// Extra log penalty for a pause inside the utterance decoded with `silE`'s model (the
+/// [`network`]'s last node, labelled `sp`) rather than `sp`'s: it is taken only where it explains
+/// a pause much better. Chosen among 0/5/10/20/30 on the dev sets: from 10 on, no figure at the
+/// recordings' own levels moves; the gated and quiet copies gain the same at 5 to 30.
+pub const LONG_PAUSE_PENALTY: f32 = -10.0;
+
+/// The phone-loop network over every model in `model` (silB/silE required): node `i` is model
+/// `i`, and one more node, the long pause, uses `silE`'s model inside the utterance.
+///
+/// The long pause is there for digital silence: a pause of exact zeros (a noise gate, an
+/// edit, a quiet line re-quantised) lies far from everything the model was trained on, and
+/// `silE` explains it by a hundred or more a frame better than `sp`. With `silE` alone, the
+/// beam kept only the paths that had ended the utterance there, and the speech after the pause
+/// was decoded as silence (the corpus at a −40 dBFS peak lost 2.6 s of one sentence's 4).
 pub fn network(model: &AcousticModel, opts: &LoopOptions) -> Result<Network> {
     let kinds: Vec<Kind> = model.hmms.iter().map(|h| kind(&h.name)).collect();
     let begin = kinds.iter().position(|k| *k == Kind::Begin);
@@ -103,29 +117,41 @@ pub fn network(model: &AcousticModel, opts: &LoopOptions) -> Result<Network> {
             "the acoustic model needs silB and silE for the phone loop".into(),
         ));
     };
-    let nodes = (0..model.hmms.len())
-        .map(|a| Node {
-            hmm: a,
-            next: (0..model.hmms.len())
-                .filter(|&b| may_follow(kinds[a], kinds[b]))
-                .map(|b| {
-                    let pen = match kinds[b] {
-                        Kind::Consonant | Kind::Geminate => {
-                            opts.insertion_penalty + opts.consonant_penalty
-                        }
-                        Kind::End => 0.0,
-                        _ => opts.insertion_penalty,
-                    };
-                    (b, pen)
-                })
-                .collect(),
+    let long_pause = long_pause_node(model);
+    let penalty = |b: usize| match kinds[b] {
+        Kind::Consonant | Kind::Geminate => opts.insertion_penalty + opts.consonant_penalty,
+        Kind::End => 0.0,
+        _ => opts.insertion_penalty,
+    };
+    let next = |a: Kind| {
+        (0..model.hmms.len())
+            .filter(|&b| may_follow(a, kinds[b]))
+            .map(|b| (b, penalty(b)))
+            .collect::<Vec<_>>()
+    };
+    let mut nodes: Vec<Node> = (0..model.hmms.len())
+        .map(|a| {
+            let mut next = next(kinds[a]);
+            if may_follow(kinds[a], Kind::Pause) {
+                next.push((long_pause, opts.insertion_penalty + LONG_PAUSE_PENALTY));
+            }
+            Node { hmm: a, next }
         })
         .collect();
+    nodes.push(Node {
+        hmm: end,
+        next: next(Kind::Pause),
+    });
     Ok(Network {
         nodes,
         starts: vec![(begin, 0.0)],
         finals: vec![end],
     })
+}
+
+/// The [`network`]'s long pause: the node after every model's own.
+fn long_pause_node(model: &AcousticModel) -> usize {
+    model.hmms.len()
 }
 
 /// Decodes feature frames (the model's front end) into phones; `duration_s` is the audio's
@@ -172,7 +198,11 @@ pub fn decode_features(
     let mut segs: Vec<Segment> = decoded
         .iter()
         .map(|s| Segment {
-            phone: model.hmms[net.nodes[s.node].hmm].name.clone(),
+            phone: if s.node == long_pause_node(model) {
+                "sp".to_string()
+            } else {
+                model.hmms[net.nodes[s.node].hmm].name.clone()
+            },
             start: s.start,
             end: s.end,
         })
@@ -284,6 +314,31 @@ mod tests {
         for w in segs.windows(2) {
             assert_eq!(w[0].end, w[1].start);
         }
+    }
+
+    #[test]
+    fn the_long_pause_sits_inside_the_utterance() {
+        let model = super::super::binhmm::bundled().expect("bundled model");
+        let net = network(model, &LoopOptions::default()).expect("network");
+        let long = long_pause_node(model);
+        assert_eq!(net.nodes.len(), model.hmms.len() + 1);
+        let name = |n: usize| model.hmms[net.nodes[n].hmm].name.as_str();
+        assert_eq!(name(long), "silE");
+        let reaches = |a: usize| net.nodes[a].next.iter().any(|(b, _)| *b == long);
+        let node = |phone: &str| (0..long).find(|&n| name(n) == phone).expect(phone);
+        // After a vowel or N, not at the start, not after a pause or a consonant.
+        assert!(reaches(node("a")) && reaches(node("N")));
+        assert!(!reaches(node("silB")) && !reaches(node("sp")) && !reaches(node("k")));
+        // Entering it costs more than entering `sp`.
+        let cost = |a: usize, b: usize| net.nodes[a].next.iter().find(|(n, _)| *n == b).unwrap().1;
+        assert_eq!(
+            cost(node("a"), long),
+            cost(node("a"), node("sp")) + LONG_PAUSE_PENALTY
+        );
+        // It leads on to speech or the end, never to itself or `sp`.
+        let after: Vec<&str> = net.nodes[long].next.iter().map(|(b, _)| name(*b)).collect();
+        assert!(after.contains(&"a") && after.contains(&"k") && after.contains(&"silE"));
+        assert!(!after.contains(&"sp") && !net.nodes[long].next.iter().any(|(b, _)| *b == long));
     }
 
     #[test]
