@@ -6,7 +6,7 @@
 //! [`super::mfcc::Frontend::with_warp`]); the factor whose features the model explains best
 //! (the sum, over the voiced frames, of each frame's best state) wins, refined once on a finer
 //! grid around it. Frames where a silence model explains best are left out so that long pauses
-//! do not decide. The search needs no transcript and no calibration; a long recording is searched
+//! do not decide, and so are frames of digital silence (every sample the same). The search needs no transcript and no calibration; a long recording is searched
 //! on its middle 10 s (one voice per file).
 
 use super::mfcc::{Features, Frontend};
@@ -14,9 +14,15 @@ use super::model::AcousticModel;
 use super::packed::PackedModel;
 use crate::Result;
 
-/// The factors tried first (formants 20 % lower to 34 % higher than average), then ±0.035 around
-/// the best.
-pub const COARSE: [f64; 8] = [0.80, 0.87, 0.94, 1.0, 1.07, 1.15, 1.24, 1.34];
+/// The factors tried first (formants 20 % lower to 66 % higher than average), then ±0.035 around
+/// the best. The top three are for voices above the corpus's highest (spk2, about 1.38): a
+/// child's, an anime character's, a synthetic voice pitched up. Up to 1.34 only, such voices
+/// were decoded at the edge: spk2 played 1.2× faster (formants ×1.2) 53 % right vowels, now
+/// 86 %; Praat-transformed held-out voices (`scripts/transform_speakers.py`, spk2 × 1.12 at
+/// 400 Hz) 80 → 90 %; the corpus itself 91.4 → 91.3 % (spk2's vowel frames closed 3.8 → 4.0 %).
+pub const COARSE: [f64; 11] = [
+    0.80, 0.87, 0.94, 1.0, 1.07, 1.15, 1.24, 1.34, 1.44, 1.55, 1.66,
+];
 
 /// At most this many frames (evenly spread) are scored per factor.
 const MAX_FRAMES: usize = 300;
@@ -58,8 +64,14 @@ pub fn estimate(model: &AcousticModel, samples: &[f32]) -> Result<f64> {
         return Ok(1.0);
     }
     let step = base.len().div_ceil(MAX_FRAMES).max(1);
+    let (shift, window) = (model.conditions.shift, model.conditions.window);
     let picked: Vec<usize> = (0..base.len())
         .step_by(step)
+        .filter(|&t| {
+            !constant(
+                &samples[(t * shift).min(samples.len())..(t * shift + window).min(samples.len())],
+            )
+        })
         .filter(|&t| !silence[packed.best_any(base.frame(t)).0])
         .collect();
     if picked.len() < 20 {
@@ -94,4 +106,12 @@ pub fn estimate(model: &AcousticModel, samples: &[f32]) -> Result<f64> {
         }
     }
     Ok(best.1)
+}
+
+/// Whether every sample of a frame is the same: digital silence (after the offset is taken
+/// out). It says nothing of the voice, and its features, the cepstral mean's opposite, move
+/// with the warp: counted, a line whose pauses were zeros was warped far too high (spk1, about
+/// 0.97, at 1.66 with the grid's top there).
+fn constant(frame: &[f32]) -> bool {
+    frame.windows(2).all(|w| w[0] == w[1])
 }
