@@ -344,6 +344,43 @@ fn hound_empty(path: &Path, (channels, rate, bits): (u16, u32, u16)) {
     std::fs::write(path, b).expect("write wav");
 }
 
+/// `src` (16-bit mono WAV) at half its rate: each pair of samples averaged (a crude low-pass
+/// is enough here: what is checked is the rate).
+fn half_rate_wav(src: &Path, dst: &Path) {
+    let mut r = hound::WavReader::open(src).expect("read wav");
+    let spec = hound::WavSpec {
+        sample_rate: r.spec().sample_rate / 2,
+        ..r.spec()
+    };
+    let x: Vec<i32> = r
+        .samples::<i16>()
+        .map(|v| i32::from(v.expect("sample")))
+        .collect();
+    let mut w = hound::WavWriter::create(dst, spec).expect("write wav");
+    for p in x.chunks_exact(2) {
+        w.write_sample(((p[0] + p[1]) / 2) as i16).expect("sample");
+    }
+    w.finalize().expect("wav");
+}
+
+#[test]
+fn analyze_warns_that_8_khz_audio_lacks_the_models_band() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let wav = dir.path().join("phone.wav");
+    half_rate_wav(&sample("spk1_s01.wav"), &wav);
+    let out = dir.path().join("x.json");
+    let o = run(bin().arg("analyze").arg(&wav).arg("-o").arg(&out));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    let line = err
+        .lines()
+        .find(|l| l.contains("sampled at 8000 Hz"))
+        .unwrap_or_else(|| panic!("no warning names the rate: {err:?}"));
+    assert!(line.starts_with("kuchipaku: warning: "), "{line}");
+    assert!(line.contains("phone.wav"), "names the file: {line}");
+    assert!(out.is_file());
+}
+
 #[test]
 fn analyze_warns_about_an_unknown_phone_by_name() {
     let dir = tempfile::tempdir().expect("tempdir");

@@ -24,7 +24,7 @@ use crate::Result;
 use crate::acoustic::{AcousticBuilder, AcousticOptions};
 use crate::am::mfcc::{Features, Frontend, LevelMeter};
 use crate::am::model::AcousticModel;
-use crate::am::recognize::{DcMeter, Levelling, gain_step};
+use crate::am::recognize::{DcMeter, Levelling, gain_step, narrow_band};
 use crate::am::vtln;
 use crate::audio::{AudioReader, StreamResampler, audio_err};
 use crate::julius::{ZeroRun, ZeroRunFinder};
@@ -133,6 +133,10 @@ pub(super) fn read(path: &Path, want: &Wanted<'_>) -> Result<Read> {
             None
         }
         Some((model, warp)) => {
+            let source = path.display().to_string();
+            if let Some(w) = narrow_band(&source, rate, model.conditions.sample_rate) {
+                log::warn!("{w}");
+            }
             let to = (model.conditions.sample_rate, Levelling::default());
             let mut model_dc = DcMeter::default();
             pass(path, file, Some(to), |_, m| {
