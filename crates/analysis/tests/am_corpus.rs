@@ -160,7 +160,7 @@ fn audio_alone_without_calibration_every_dev_speaker() {
     for (spk, acc) in &by {
         println!("audio alone, {spk}: {}", acc.show());
     }
-    // README: spk0 93.1, spk1 90.9, spk2 88.5, spk3 92.8 % right vowels.
+    // README: spk0 93.1, spk1 90.9, spk2 88.3, spk3 92.8 % right vowels.
     for (spk, v) in [
         ("spk0", 91.1),
         ("spk1", 88.9),
@@ -169,7 +169,7 @@ fn audio_alone_without_calibration_every_dev_speaker() {
     ] {
         let a = by[spk];
         assert!(a.vowel() >= v, "{spk}: {}", a.show());
-        // README: closures 92.3 / 90.4 / 93.0 / 93.2 %.
+        // README: closures 92.3 / 90.4 / 92.5 / 93.2 %.
         assert!(a.closure() >= 88.4, "{spk}: {}", a.show());
         assert!(a.false_closed() <= 4.0, "{spk}: {}", a.show());
     }
@@ -189,7 +189,7 @@ fn calibrations(c: &Path) -> BTreeMap<String, Calibration> {
 }
 
 /// Audio alone with each speaker's five-vowel calibration: the phone loop's timing and closures
-/// with the calibrated spectrum's vowels (README: 94.2 %, spk0–3 96.4 / 93.8 / 91.1 / 95.1 %),
+/// with the calibrated spectrum's vowels (README: 93.9 %, spk0–3 96.4 / 93.8 / 89.8 / 95.1 %),
 /// at least as good as the calibrated spectral path alone (89.9 %).
 #[test]
 fn audio_alone_with_a_calibration_fuses_the_spectrum() {
@@ -252,58 +252,155 @@ fn audio_alone_real_voices() {
     assert!(a.vowel() >= 93.7 && a.false_closed() <= 2.0, "{}", a.show());
 }
 
-/// The same lines 20 dB quieter (re-quantised to 16 bits, so with 20 dB more quantisation noise
-/// relative to the speech) give the same vowels, closures and open mouths within a point
-/// (README: 0.8, 0.6 and 0.3 points), with no calibration and with each speaker's calibration
-/// made at the clips' own level (0.5, 0.6 and 0.4).
+/// A voice higher than any in the corpus: each line played 1.2× faster (the same samples at
+/// 1.2× the rate: formants and pitch × 1.2, timings ÷ 1.2), spk2 then sits near 1.66 × the
+/// model's average, where the warp grid ends. README: 88.2 % right vowels, 92.1 % closures, 4.3 %
+/// vowel frames closed; with the grid ending at 1.34, 81.2 / 79.4 / 3.8 % (`eval_lipsync` on
+/// the same copies; spk2 53.1 → 85.8 %).
 #[test]
-fn a_quieter_recording_gives_the_same_track() {
-    let dir = std::env::temp_dir().join(format!("kuchipaku-am-level-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
+fn a_higher_faster_voice_is_warped_to_the_model() {
+    const SPEED: f64 = 1.2;
     let c = corpus();
-    let picked: Vec<PathBuf> = wavs(&c.join("wav"));
-    for wav in &picked {
-        let a = read_audio(wav).expect("audio");
+    let dir = corpus_copy("fast", |_, a| {
+        let rate = (f64::from(a.sample_rate) * SPEED).round() as u32;
+        (a.samples.clone(), rate)
+    });
+    let mut acc = Acc::default();
+    for wav in wavs(&c.join("wav")) {
+        let s = stem(&wav);
+        let truth: Vec<(f64, f64, String)> = read_lab(&c.join(format!("truth/{s}.lab")))
+            .into_iter()
+            .map(|(s, e, p)| (s / SPEED, e / SPEED, p))
+            .collect();
+        let track = analyze(&dir.join(format!("{s}.wav")), &opts100()).expect("track");
+        acc.add(&score_csv(&truth, &csv_of(&track), 100.0));
+    }
+    println!("1.2x faster: {}", acc.show());
+    assert!(acc.vowel() >= 86.2, "{}", acc.show());
+    assert!(acc.closure() >= 90.3, "{}", acc.show());
+    assert!(acc.false_closed() <= 6.2, "{}", acc.show());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A 16-bit copy of each corpus line in a fresh temporary folder named after `tag`: the samples
+/// (on the −1..1 scale) and the rate `change` makes of the line's stem and audio.
+fn corpus_copy(tag: &str, change: impl Fn(&str, &Audio) -> (Vec<f32>, u32)) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("kuchipaku-am-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    for wav in wavs(&corpus().join("wav")) {
+        let a = read_audio(&wav).expect("audio");
+        let (samples, sample_rate) = change(&stem(&wav), &a);
         let spec = hound::WavSpec {
             channels: 1,
-            sample_rate: a.sample_rate,
+            sample_rate,
             bits_per_sample: 16,
             sample_format: hound::SampleFormat::Int,
         };
         let mut w =
             hound::WavWriter::create(dir.join(wav.file_name().expect("name")), spec).expect("wav");
-        for s in &a.samples {
-            w.write_sample((s * 0.1 * 32767.0).round() as i16)
+        for s in samples {
+            w.write_sample((s * 32767.0).round().clamp(-32768.0, 32767.0) as i16)
                 .expect("sample");
         }
         w.finalize().expect("wav");
     }
-    let calib = calibrations(&c);
-    let score = |d: &Path, calibrated: bool| {
-        let mut acc = Acc::default();
-        for wav in &picked {
-            let s = stem(wav);
-            let truth = read_lab(&c.join(format!("truth/{s}.lab")));
-            let spk = s.split('_').next().unwrap_or("");
-            let opts = AnalyzeOptions {
-                calibration: calibrated.then(|| calib[spk].clone()),
-                ..opts100()
-            };
-            let track = analyze(&d.join(format!("{s}.wav")), &opts).expect("track");
-            acc.add(&score_csv(&truth, &csv_of(&track), 100.0));
-        }
-        acc
-    };
-    for calibrated in [false, true] {
-        let (loud, quiet) = (score(&c.join("wav"), calibrated), score(&dir, calibrated));
-        println!(
-            "calibrated {calibrated}: as recorded: {}\n20 dB down:  {}",
-            loud.show(),
-            quiet.show()
-        );
-        assert!((loud.vowel() - quiet.vowel()).abs() <= 1.0);
-        assert!((loud.false_closed() - quiet.false_closed()).abs() <= 1.0);
-        assert!((loud.closure() - quiet.closure()).abs() <= 1.0);
+    dir
+}
+
+/// The corpus lines in `d` (named as in `tests/corpus/wav`) scored against the truth, with or
+/// without each speaker's calibration.
+fn score_corpus_copy(d: &Path, calib: Option<&BTreeMap<String, Calibration>>) -> Acc {
+    let c = corpus();
+    let mut acc = Acc::default();
+    for wav in wavs(&c.join("wav")) {
+        let s = stem(&wav);
+        let truth = read_lab(&c.join(format!("truth/{s}.lab")));
+        let spk = s.split('_').next().unwrap_or("");
+        let opts = AnalyzeOptions {
+            calibration: calib.map(|c| c[spk].clone()),
+            ..opts100()
+        };
+        let track = analyze(&d.join(format!("{s}.wav")), &opts).expect("track");
+        acc.add(&score_csv(&truth, &csv_of(&track), 100.0));
     }
-    let _ = std::fs::remove_dir_all(&dir);
+    acc
+}
+
+/// Whether two scores agree within `vowel`, `closure` and `closed` points.
+fn assert_near(what: &str, loud: &Acc, other: &Acc, vowel: f64, closure: f64, closed: f64) {
+    println!("{what}: {}\n  as recorded: {}", other.show(), loud.show());
+    assert!((loud.vowel() - other.vowel()).abs() <= vowel, "{what}");
+    assert!(
+        (loud.closure() - other.closure()).abs() <= closure,
+        "{what}"
+    );
+    assert!(
+        (loud.false_closed() - other.false_closed()).abs() <= closed,
+        "{what}"
+    );
+}
+
+/// The same lines 20 dB quieter (re-quantised to 16 bits, so with 20 dB more quantisation noise
+/// relative to the speech) give the same vowels, closures and open mouths within a point
+/// (README: 0.6, 0.6 and 0.5 points), with no calibration and with each speaker's calibration
+/// made at the clips' own level (0.0, 0.5 and 0.5). Peaking at −40 dBFS (each line scaled on
+/// its own, 26–38 dB down) the vowels stay within 1.4 points (0.4 with the calibration) and the
+/// open mouths within 0.1, but the closures lose 3.7–3.8 (README): the quiet closures keep 3–5
+/// bits there.
+#[test]
+fn a_quieter_recording_gives_the_same_track() {
+    let c = corpus();
+    let quiet = corpus_copy("level", |_, a| {
+        (a.samples.iter().map(|s| s * 0.1).collect(), a.sample_rate)
+    });
+    let peak = corpus_copy("peak", |_, a| {
+        let top = a.samples.iter().fold(0f32, |m, s| m.max(s.abs()));
+        let g = 0.01 / top.max(1e-9);
+        (a.samples.iter().map(|s| s * g).collect(), a.sample_rate)
+    });
+    let calib = calibrations(&c);
+    // Within (vowel, closure, closed) points of the line as recorded: 20 dB down, then peaking
+    // at −40 dBFS (with the calibration made at the clips' level the vowels come back: 0.4
+    // points off).
+    for (calibrated, peak_within) in [(false, (2.0, 5.7, 1.0)), (true, (1.0, 5.8, 1.0))] {
+        let calib = calibrated.then_some(&calib);
+        let loud = score_corpus_copy(&c.join("wav"), calib);
+        let q = score_corpus_copy(&quiet, calib);
+        let what = format!("20 dB down, calibrated {calibrated}");
+        assert_near(&what, &loud, &q, 1.0, 1.0, 1.0);
+        let p = score_corpus_copy(&peak, calib);
+        let (vowel, closure, closed) = peak_within;
+        let what = format!("peak at −40 dBFS, calibrated {calibrated}");
+        assert_near(&what, &loud, &p, vowel, closure, closed);
+    }
+    let _ = std::fs::remove_dir_all(&quiet);
+    let _ = std::fs::remove_dir_all(&peak);
+}
+
+/// The pauses replaced by digital silence (exact zeros, as a noise gate or an editor leaves
+/// them) give nearly the same track: vowels within 1.5 points and open mouths within one
+/// (README: 1.3 and 0.5: the zeros still move the cepstral mean), closures within 2.5 (0.6). Before the loop had a
+/// long pause inside the utterance, `silE` swallowed the speech after the first such pause
+/// (84.8 % right vowels).
+#[test]
+fn pauses_of_digital_silence_give_the_same_track() {
+    let c = corpus();
+    let zeroed = corpus_copy("zeroed", |stem, a| {
+        let mut x = a.samples.clone();
+        let rate = f64::from(a.sample_rate);
+        for (start, end, phone) in read_lab(&c.join(format!("truth/{stem}.lab"))) {
+            if matches!(phone.as_str(), "sp" | "silB" | "silE") {
+                let (i, j) = (
+                    (start * rate) as usize,
+                    ((end * rate) as usize).min(x.len()),
+                );
+                x[i.min(j)..j].fill(0.0);
+            }
+        }
+        (x, a.sample_rate)
+    });
+    let loud = score_corpus_copy(&c.join("wav"), None);
+    let z = score_corpus_copy(&zeroed, None);
+    assert_near("pauses zeroed", &loud, &z, 1.5, 2.5, 1.0);
+    let _ = std::fs::remove_dir_all(&zeroed);
 }
