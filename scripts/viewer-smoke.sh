@@ -4,9 +4,10 @@
 # it panics, exits non-zero, renders no face frames, or its screenshot is blank.
 # Prints the viewer's own fps line ("viewer: N frames in S s = F fps").
 # Then live mode: `viewer --live-input assets/sample/spk1_s01.wav` (the sample played as if live,
-# at real time), run twice and stopped at two moments of the take (about 1.5 s: the long "o:",
-# about 1.9 s: the pause after it; startup adds 0.1-0.3 s); fails unless both screenshots show a
-# face and the two faces differ.
+# at real time), run twice and stopped at two moments of the take (1.45 s heard: the long "o:"
+# of 1.36-1.635 s; 1.85 s heard: the pause of 1.635-2.025 s after it; the seconds count the take
+# heard, not the start-up, and the frame that sees them may be one frame later, up to 0.17 s at
+# lavapipe's 6 fps); fails unless both screenshots show a face and the two faces differ.
 #
 #   scripts/viewer-smoke.sh [SECONDS]        (default 10; release build: debug can be too slow)
 #   KUCHIPAKU_BIN=path/to/kuchipaku scripts/viewer-smoke.sh
@@ -62,7 +63,7 @@ sys.exit(0 if distinct > 40 and len(data) > 20000 else 1)
 PY
 
 bin="${cmd[0]}"
-live_at=(1.35 1.8)
+live_at=(1.45 1.85)
 for at in "${live_at[@]}"; do
   shot="$out/live_$at.png"
   rm -f "$shot"

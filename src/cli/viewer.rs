@@ -16,7 +16,8 @@ kuchipaku viewer --live-input take.wav       # a file played as if live, at real
 pub struct Args {
     /// A project (.json) or an audio file.
     pub path: Option<PathBuf>,
-    /// Play, quit after this many seconds and print the frames per second achieved.
+    /// Play, quit after this many seconds and print the frames per second achieved (with a
+    /// live take: once the take has heard this many seconds).
     #[arg(long)]
     pub exit_after: Option<f64>,
     /// Start a live take from the default input device: the face follows the microphone and

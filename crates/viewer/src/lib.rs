@@ -62,6 +62,7 @@ pub struct ViewerOptions {
     pub path: Option<PathBuf>,
     /// Quit after this many seconds of looped playback and print the frames per second achieved
     /// (`viewer: 612 frames in 10.0 s = 61.2 fps`): the smoke test and the fps measurement.
+    /// With `live`, the seconds are those of the take heard.
     pub exit_after: Option<f64>,
     /// Start a live take from this input (`--live`: the default device; `--live-input FILE`).
     pub live: Option<live::LiveInput>,

@@ -1,7 +1,9 @@
 //! The smoke test and fps harness (`kuchipaku viewer --exit-after SECONDS`), outside the app:
 //! the window runs it after each frame the app draws. It loops the line, counts frames, and at
 //! the end prints the frame rate, writes a screenshot when `KUCHIPAKU_VIEWER_SCREENSHOT` names a
-//! file, and closes the window.
+//! file, and closes the window. During a live take the seconds are those of the take heard, not
+//! of the clock since the first frame, so a screenshot shows the same moment of a `--live-input`
+//! file however long the input took to open.
 
 use crate::ViewerApp;
 use std::path::PathBuf;
@@ -10,6 +12,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 /// How long a screenshot may take before the window closes without it (s).
 const SCREENSHOT_WAIT_S: f64 = 3.0;
+/// How much longer than its seconds a live run waits for the take to reach them (s).
+const LIVE_WAIT_S: f64 = 10.0;
 
 /// One timing run.
 pub(crate) struct Smoke {
@@ -53,7 +57,14 @@ impl Smoke {
         if self.finishing.is_none() {
             self.frames += 1;
         }
-        if now - start < self.after {
+        let due = match app.live.is_live().then(|| app.live.take()) {
+            Some(take) => {
+                take.map_or(0.0, |t| t.duration()) >= self.after
+                    || now - start >= self.after + LIVE_WAIT_S
+            }
+            None => now - start >= self.after,
+        };
+        if self.finishing.is_none() && !due {
             return;
         }
         if self.finishing.is_none() {
