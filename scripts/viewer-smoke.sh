@@ -6,8 +6,8 @@
 # Then live mode: `viewer --live-input assets/sample/spk1_s01.wav` (the sample played as if live,
 # at real time), run twice and stopped at two moments of the take (1.45 s heard: the long "o:"
 # of 1.36-1.635 s; 1.85 s heard: the pause of 1.635-2.025 s after it; the seconds count the take
-# heard, not the start-up, and the frame that sees them may be one frame later, up to 0.17 s at
-# lavapipe's 6 fps); fails unless both screenshots show a face and the two faces differ.
+# heard, not the start-up, and the playhead is held there for the screenshot however slow the
+# frames); fails unless both screenshots show a face and the two faces differ.
 #
 #   scripts/viewer-smoke.sh [SECONDS]        (default 10; release build: debug can be too slow)
 #   KUCHIPAKU_BIN=path/to/kuchipaku scripts/viewer-smoke.sh

@@ -38,6 +38,9 @@ pub struct LiveMode {
     session: Option<Running>,
     /// The take's WAV in the takes folder while it is the unsaved line.
     unsaved_take: Option<PathBuf>,
+    /// Where the playhead stays while the take goes on (s): the smoke run's moment, so its
+    /// screenshot shows that frame however late the window's frame came.
+    pub(crate) hold_s: Option<f64>,
 }
 
 struct Running {
@@ -247,6 +250,7 @@ impl ViewerApp {
     /// The document shows the take so far: its track and waveform grow, the playhead (and so
     /// the face) sits on the latest frame.
     fn follow_take(&mut self) {
+        let hold = self.live.hold_s;
         let Some(r) = &mut self.live.session else {
             return;
         };
@@ -272,7 +276,7 @@ impl ViewerApp {
         }
         self.playback.set_duration(d);
         if let Some(f) = take.frames.last() {
-            self.playback.seek(f.time);
+            self.playback.seek(hold.map_or(f.time, |h| h.min(f.time)));
         }
     }
 

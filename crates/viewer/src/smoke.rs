@@ -3,7 +3,8 @@
 //! the end prints the frame rate, writes a screenshot when `KUCHIPAKU_VIEWER_SCREENSHOT` names a
 //! file, and closes the window. During a live take the seconds are those of the take heard, not
 //! of the clock since the first frame, so a screenshot shows the same moment of a `--live-input`
-//! file however long the input took to open.
+//! file however long the input took to open: the playhead is held at that moment of the take
+//! and the screenshot is of the next frame.
 
 use crate::ViewerApp;
 use std::path::PathBuf;
@@ -65,6 +66,11 @@ impl Smoke {
             None => now - start >= self.after,
         };
         if self.finishing.is_none() && !due {
+            return;
+        }
+        if self.finishing.is_none() && app.live.is_live() && app.live.hold_s.is_none() {
+            // This frame may have shown a later frame of the take: the next one shows `after`.
+            app.live.hold_s = Some(self.after);
             return;
         }
         if self.finishing.is_none() {
