@@ -363,6 +363,16 @@ fn half_rate_wav(src: &Path, dst: &Path) {
     w.finalize().expect("wav");
 }
 
+/// The line of `err` that contains `needle`, asserted to be a warning.
+fn warning_with<'a>(err: &'a str, needle: &str) -> &'a str {
+    let line = err
+        .lines()
+        .find(|l| l.contains(needle))
+        .unwrap_or_else(|| panic!("no warning contains {needle:?}: {err:?}"));
+    assert!(line.starts_with("kuchipaku: warning: "), "{line}");
+    line
+}
+
 #[test]
 fn analyze_warns_that_8_khz_audio_lacks_the_models_band() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -372,11 +382,7 @@ fn analyze_warns_that_8_khz_audio_lacks_the_models_band() {
     let o = run(bin().arg("analyze").arg(&wav).arg("-o").arg(&out));
     assert!(o.status.success(), "{}", stderr(&o));
     let err = stderr(&o);
-    let line = err
-        .lines()
-        .find(|l| l.contains("sampled at 8000 Hz"))
-        .unwrap_or_else(|| panic!("no warning names the rate: {err:?}"));
-    assert!(line.starts_with("kuchipaku: warning: "), "{line}");
+    let line = warning_with(&err, "sampled at 8000 Hz");
     assert!(line.contains("phone.wav"), "names the file: {line}");
     assert!(out.is_file());
 }
@@ -409,11 +415,7 @@ fn analyze_warns_about_an_unknown_phone_by_name() {
         .arg(&out));
     assert!(o.status.success(), "{}", stderr(&o));
     let err = stderr(&o);
-    let line = err
-        .lines()
-        .find(|l| l.contains("`qx9`"))
-        .unwrap_or_else(|| panic!("no warning names the phone: {err:?}"));
-    assert!(line.starts_with("kuchipaku: warning: "), "{line}");
+    let line = warning_with(&err, "`qx9`");
     assert!(
         line.contains("odd.lab:2"),
         "names the file and line: {line}"

@@ -7,6 +7,7 @@
 //! and the screenshot is of the next frame.
 
 use crate::ViewerApp;
+use crate::take::Take;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -57,23 +58,21 @@ impl Smoke {
         let start = *self.start.get_or_insert(now);
         if self.finishing.is_none() {
             self.frames += 1;
-        }
-        let due = match app.live.is_live().then(|| app.live.take()) {
-            Some(take) => {
-                take.map_or(0.0, |t| t.duration()) >= self.after
+            let live = app.live.is_live();
+            let due = if live {
+                app.live.take().map_or(0.0, Take::duration) >= self.after
                     || now - start >= self.after + LIVE_WAIT_S
+            } else {
+                now - start >= self.after
+            };
+            if !due {
+                return;
             }
-            None => now - start >= self.after,
-        };
-        if self.finishing.is_none() && !due {
-            return;
-        }
-        if self.finishing.is_none() && app.live.is_live() && app.live.hold_s.is_none() {
-            // This frame may have shown a later frame of the take: the next one shows `after`.
-            app.live.hold_s = Some(self.after);
-            return;
-        }
-        if self.finishing.is_none() {
+            if live && app.live.hold_s.is_none() {
+                // This frame may have shown a later frame of the take: the next one shows `after`.
+                app.live.hold_s = Some(self.after);
+                return;
+            }
             println!("{}", self.report(now).unwrap_or_default());
             let (frames, error) = app.face_status();
             println!(
