@@ -510,3 +510,40 @@ fn analyze_with_a_model_file_and_without_the_phone_loop() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(alignment_of(&spectral).is_null(), "no phones used");
 }
+
+/// `--dereverb` takes effect on both commands: `align` with it still matches the truth on a dry
+/// line, and `analyze` with it writes a full track that differs from the one without.
+#[test]
+fn dereverb_flag_reaches_align_and_analyze() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let lab = dir.path().join("d.lab");
+    let o = run(bin()
+        .arg("align")
+        .arg(wav(ID))
+        .arg(txt(ID))
+        .arg("--dereverb")
+        .arg("-o")
+        .arg(&lab));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let ours = parse_lab(&std::fs::read_to_string(&lab).expect("lab"));
+    assert_matches_truth(&ours, &truth(ID), "align --dereverb");
+    let track = |extra: &[&str], name: &str| -> serde_json::Value {
+        let out = dir.path().join(name);
+        let o = run(bin()
+            .arg("analyze")
+            .arg(wav(ID))
+            .args(extra)
+            .arg("-o")
+            .arg(&out));
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        serde_json::from_str(&std::fs::read_to_string(&out).expect("track")).expect("JSON")
+    };
+    let (plain, dry) = (track(&[], "plain.json"), track(&["--dereverb"], "dry.json"));
+    let frames = |t: &serde_json::Value| t["weights"].as_array().map(Vec::len);
+    assert!(frames(&plain).is_some_and(|n| n > 0), "a track with frames");
+    assert_eq!(frames(&plain), frames(&dry));
+    assert_ne!(
+        plain["weights"], dry["weights"],
+        "--dereverb changes what the model hears"
+    );
+}

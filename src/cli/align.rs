@@ -43,6 +43,10 @@ pub struct Args {
     /// An acoustic model of your own (Julius `.binhmm` or HTK MMF) instead of the built-in one.
     #[arg(long)]
     pub model: Option<PathBuf>,
+    /// Take the room's late reverberation out first (for lines recorded at a distance or in a
+    /// live room).
+    #[arg(long)]
+    pub dereverb: bool,
 }
 
 /// The output formats, by lower-case extension.
@@ -80,7 +84,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     // The transcript first: a kanji or a typo is reported before any work on the audio.
     let transcript = kana::parse(&text, &source)?;
     let model = load_model(args.model.as_deref())?;
-    let aligned = align_one(model.get(), &args.audio, transcript)?;
+    let aligned = align_one(model.get(), &args.audio, transcript, &options(&args))?;
     for w in &aligned.warnings {
         eprintln!("kuchipaku: warning: {w}");
     }
@@ -139,18 +143,27 @@ struct Aligned {
     warnings: Vec<String>,
 }
 
+/// The aligner's options from the command line.
+fn options(args: &Args) -> AlignOptions {
+    AlignOptions {
+        dereverb: args.dereverb,
+        ..AlignOptions::default()
+    }
+}
+
 /// Aligns a parsed transcript to the audio.
 fn align_one(
     model: &AcousticModel,
     audio_path: &Path,
     transcript: kana::Transcript,
+    opts: &AlignOptions,
 ) -> Result<Aligned, CliError> {
     let audio = read_audio(audio_path)?;
     let phones = recognize::align(
         model,
         &audio,
         &transcript,
-        &AlignOptions::default(),
+        opts,
         &audio_path.display().to_string(),
     )?;
     let mut warnings = transcript.warnings;
@@ -262,6 +275,7 @@ fn run_batch(args: &Args, model: &AcousticModel) -> Result<(), CliError> {
     }
     std::fs::create_dir_all(&args.output).map_err(CliError::io(&args.output))?;
     let bar = progress_bar(jobs.len());
+    let opts = options(args);
     let failed: usize = jobs
         .par_iter()
         .map(|job| {
@@ -271,7 +285,7 @@ fn run_batch(args: &Args, model: &AcousticModel) -> Result<(), CliError> {
                 .and_then(|text| {
                     let source = job.transcript.display().to_string();
                     let transcript = kana::parse(&text, &source)?;
-                    align_one(model, &job.audio, transcript)
+                    align_one(model, &job.audio, transcript, &opts)
                 })
                 .and_then(|a| {
                     bar.suspend(|| {

@@ -64,6 +64,10 @@ pub struct Args {
     /// --no-phone-loop --lead-ms 0 the track is then exactly `kuchipaku live --input`'s.
     #[arg(long)]
     pub keep_level: bool,
+    /// Take the room's late reverberation out of what the acoustic model hears first: for lines
+    /// recorded at a distance or in a live room, which otherwise lose their m/b/p closures.
+    #[arg(long)]
+    pub dereverb: bool,
     /// TextGrid tier to read phones from (default: `phones`, else the first interval tier).
     #[arg(long)]
     pub tier: Option<String>,
@@ -144,6 +148,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             phone_loop: !args.no_phone_loop,
             model: model.clone(),
             normalise_level: !args.keep_level,
+            dereverb: args.dereverb,
             ..AnalyzeOptions::default()
         };
         if let Some(l) = args.lead_ms {

@@ -10,7 +10,7 @@
 
 use kuchipaku_analysis::am::aligner::{AlignOptions, align_features};
 use kuchipaku_analysis::am::phoneloop::{LoopOptions, decode_features};
-use kuchipaku_analysis::am::{binhmm, kana, recognize, triphone, vtln};
+use kuchipaku_analysis::am::{binhmm, dereverb, kana, recognize, triphone, vtln};
 use kuchipaku_analysis::audio::{Audio, read_audio};
 use std::path::Path;
 use std::time::Instant;
@@ -60,8 +60,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let tr = kana::parse(&text, "bench")?;
     let words = recognize::words(&tr);
 
-    let (t_front, feats) = median_time(|| recognize::features(model, &audio, false));
+    let (t_front, feats) = median_time(|| recognize::features(model, &audio, false, false));
     let feats = feats?;
+    let (t_room, _) = median_time(|| {
+        let mut room = dereverb::Estimator::new(audio.sample_rate);
+        room.push(&audio.samples);
+        room.finish().apply(&audio.samples)
+    });
     let (t_warp, warp) = median_time(|| vtln::estimate(model, &audio.samples));
     let warp = warp?;
     let (t_align, al) = median_time(|| {
@@ -124,6 +129,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("|---|---:|---:|");
     for (name, t) in [
         ("front end (MFCC, deltas, CMN)", t_front),
+        ("dereverberation (`--dereverb`: both passes)", t_room),
         ("warp search (VTLN)", t_warp),
         ("forced alignment (search + fit check)", t_align),
         ("phone loop (search alone)", t_search),

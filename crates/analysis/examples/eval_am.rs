@@ -1,7 +1,7 @@
 //! The built-in aligner on a corpus: boundaries against the truth labels and against Julius's own
 //! output with the same model (`julius/nostrip`), and the time it takes.
 //!
-//! `cargo run --release -p kuchipaku-analysis --example eval_am [-- CORPUS_DIR] [--offset-ms X] [--no-vtln]`
+//! `cargo run --release -p kuchipaku-analysis --example eval_am [-- CORPUS_DIR] [--offset-ms X] [--no-vtln] [--dereverb]`
 //! (default corpus: `tests/corpus` of this repository).
 //!
 //! Boundaries are the ends of every segment but the last, compared where both label sequences
@@ -48,6 +48,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 opts.offset_ms = args[i].parse()?;
             }
             "--no-vtln" => opts.vtln = false,
+            "--dereverb" => opts.dereverb = true,
             "--pause-penalty" => {
                 i += 1;
                 opts.pause_penalty = args[i].parse()?;
@@ -89,8 +90,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             })
             .collect();
         // As `kuchipaku align` does: level-normalised, warped to the voice (`--no-vtln`
-        // turns the warp off, which is what Julius computes).
-        let feats = recognize::features(model, &audio, opts.vtln)?;
+        // turns the warp off, which is what Julius computes; `--dereverb` as `align --dereverb`).
+        let feats = recognize::features(model, &audio, opts.vtln, opts.dereverb)?;
         let al = align_features(
             model,
             &feats.data,

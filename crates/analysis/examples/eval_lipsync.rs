@@ -1,6 +1,6 @@
 //! Writes one CSV track per audio file of a set, for `shared/tools/score_lipsync.py`.
 //!
-//! `cargo run --release -p kuchipaku-analysis --example eval_lipsync -- WAV_DIR OUT_DIR MODE [--fps F] [--lead-ms L] [--gain G] [--calib DIR]`
+//! `cargo run --release -p kuchipaku-analysis --example eval_lipsync -- WAV_DIR OUT_DIR MODE [--fps F] [--lead-ms L] [--gain G] [--calib DIR] [--dereverb]`
 //!
 //! MODE: `loop` (audio only, the phone loop, no calibration), `acoustic` (audio only, the
 //! spectral path; with `--calib DIR` each speaker `spkN` calibrated from `DIR/spkN_vowel_V.wav`),
@@ -21,9 +21,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut lead = 0.0;
     let mut gain = 1.0f32;
     let mut calib: Option<PathBuf> = None;
+    let mut dereverb = AnalyzeOptions::default().dereverb;
     let mut i = 3;
     while i < args.len() {
         match args[i].as_str() {
+            "--dereverb" => {
+                dereverb = true;
+                i += 1;
+                continue;
+            }
             "--fps" => fps = args[i + 1].parse()?,
             "--lead-ms" => lead = args[i + 1].parse()?,
             "--gain" => gain = args[i + 1].parse()?,
@@ -54,6 +60,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         };
         let mut o = AnalyzeOptions {
             fps,
+            dereverb,
             ..AnalyzeOptions::default()
         };
         o.timing.lead_ms = lead;

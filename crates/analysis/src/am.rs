@@ -21,6 +21,7 @@
 pub mod aligner;
 pub mod binhmm;
 pub mod decode;
+pub mod dereverb;
 pub mod kana;
 pub mod mfcc;
 pub mod mmf;

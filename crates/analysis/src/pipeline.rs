@@ -69,6 +69,11 @@ pub struct AnalyzeOptions {
     /// advance); with `phone_loop` off and no lead the track is then the streaming
     /// analyser's ([`crate::stream`]) frame for frame.
     pub normalise_level: bool,
+    /// Take the room's late reverberation out of what the acoustic model hears
+    /// ([`crate::am::dereverb`]; default off): lines recorded at a distance or in a live room
+    /// otherwise lose their closures (on such lines it brings back 6–8 points of them); on dry
+    /// ones it moves right vowels by up to 2 points either way. Costs a pass over the file.
+    pub dereverb: bool,
 }
 
 /// A transcript and where it came from (a file name, or `--text`), for messages.
@@ -95,6 +100,7 @@ impl Default for AnalyzeOptions {
             phone_loop: true,
             model: None,
             normalise_level: true,
+            dereverb: false,
         }
     }
 }
@@ -167,6 +173,7 @@ pub fn analyze_detailed(audio_path: &Path, opts: &AnalyzeOptions) -> Result<Anal
             normalise_level: opts.normalise_level,
             zero_runs: matches!(&file_al, Some((_, true))),
             model: model.map(|m| (m, warp)),
+            dereverb: opts.dereverb,
         },
     )?;
     let (acoustic, duration, runs) = (read.acoustic, read.duration_s, read.runs);

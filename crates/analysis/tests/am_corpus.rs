@@ -37,7 +37,7 @@ fn stem(p: &Path) -> String {
 fn aligned(audio: &Audio, text: &str, vtln: bool) -> Alignment {
     let model = binhmm::bundled().expect("bundled model");
     let tr = kana::parse(text, "test").expect("transcript");
-    let feats = recognize::features(model, audio, vtln).expect("features");
+    let feats = recognize::features(model, audio, vtln, false).expect("features");
     let opts = AlignOptions {
         vtln,
         ..AlignOptions::default()
@@ -310,6 +310,15 @@ fn corpus_copy(tag: &str, change: impl Fn(&str, &Audio) -> (Vec<f32>, u32)) -> P
 /// The corpus lines in `d` (named as in `tests/corpus/wav`) scored against the truth, with or
 /// without each speaker's calibration.
 fn score_corpus_copy(d: &Path, calib: Option<&BTreeMap<String, Calibration>>) -> Acc {
+    score_corpus_copy_with(d, calib, &opts100())
+}
+
+/// [`score_corpus_copy`] from `base`'s options.
+fn score_corpus_copy_with(
+    d: &Path,
+    calib: Option<&BTreeMap<String, Calibration>>,
+    base: &AnalyzeOptions,
+) -> Acc {
     let c = corpus();
     let mut acc = Acc::default();
     for wav in wavs(&c.join("wav")) {
@@ -318,7 +327,7 @@ fn score_corpus_copy(d: &Path, calib: Option<&BTreeMap<String, Calibration>>) ->
         let spk = s.split('_').next().unwrap_or("");
         let opts = AnalyzeOptions {
             calibration: calib.map(|c| c[spk].clone()),
-            ..opts100()
+            ..base.clone()
         };
         let track = analyze(&d.join(format!("{s}.wav")), &opts).expect("track");
         acc.add(&score_csv(&truth, &csv_of(&track), 100.0));
@@ -403,4 +412,107 @@ fn pauses_of_digital_silence_give_the_same_track() {
     let z = score_corpus_copy(&zeroed, None);
     assert_near("pauses zeroed", &loud, &z, 1.5, 2.5, 1.0);
     let _ = std::fs::remove_dir_all(&zeroed);
+}
+
+/// `audio` as heard in a room: convolved with a tail of Gaussian noise decaying with time
+/// constant `tau` s, `drr_db` under the direct sound in energy, over 8 `tau` (as
+/// `scripts/degrade.py --reverb-ms --drr` makes it), then scaled back to the input's peak. The
+/// noise is seeded by `seed`, so every run hears the same room.
+fn in_a_room(audio: &Audio, tau: f64, drr_db: f64, seed: u64) -> Vec<f32> {
+    use realfft::RealFftPlanner;
+    let rate = f64::from(audio.sample_rate);
+    let len = (8.0 * tau * rate) as usize;
+    let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+    let mut uniform = || {
+        // xorshift64*: plenty for a room's noise.
+        state ^= state >> 12;
+        state ^= state << 25;
+        state ^= state >> 27;
+        (state.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut tail: Vec<f64> = (0..len)
+        .map(|i| {
+            // Box–Muller.
+            let (u, v) = (uniform().max(1e-300), uniform());
+            let g = (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos();
+            g * (-(i as f64) / rate / tau).exp()
+        })
+        .collect();
+    tail[0] = 0.0;
+    let energy: f64 = tail.iter().map(|t| t * t).sum();
+    let k = (10f64.powf(-drr_db / 10.0) / energy.max(1e-30)).sqrt();
+    tail.iter_mut().for_each(|t| *t *= k);
+    tail[0] = 1.0;
+    let n = (audio.samples.len() + len).next_power_of_two();
+    let mut planner = RealFftPlanner::<f64>::new();
+    let (fwd, inv) = (planner.plan_fft_forward(n), planner.plan_fft_inverse(n));
+    let spectrum = |x: &mut Vec<f64>| {
+        x.resize(n, 0.0);
+        let mut s = fwd.make_output_vec();
+        fwd.process(x, &mut s).expect("fft");
+        s
+    };
+    let mut x: Vec<f64> = audio.samples.iter().map(|&s| f64::from(s)).collect();
+    let a = spectrum(&mut x);
+    let b = spectrum(&mut tail);
+    let mut y: Vec<_> = a.iter().zip(&b).map(|(a, b)| a * b).collect();
+    let mut out = inv.make_output_vec();
+    inv.process(&mut y, &mut out).expect("inverse fft");
+    out.truncate(audio.samples.len());
+    let peak_in = audio.samples.iter().fold(0f32, |m, s| m.max(s.abs()));
+    let peak_out = out.iter().fold(0f64, |m, s| m.max(s.abs()));
+    let g = f64::from(peak_in) / peak_out.max(1e-12);
+    out.iter().map(|s| (s * g) as f32).collect()
+}
+
+/// The corpus heard in a furnished room (a tail of 50 ms time constant, RT60 about 0.35 s,
+/// 10 dB under the direct sound: a close microphone): the closures fall from 92 % to about
+/// 70 %, because the tail of each vowel fills the closure after it. `dereverb` takes the
+/// tail out first and brings back at least 3 points of them (README: 70.8 → 76.0 %; the
+/// right vowels stay within a point: 89.6 → 90.1 %).
+#[test]
+fn dereverberation_brings_back_the_closures_in_a_room() {
+    let room = corpus_copy("room", |stem, a| {
+        let seed = stem
+            .bytes()
+            .fold(7u64, |h, b| h.wrapping_mul(31) ^ u64::from(b));
+        (in_a_room(a, 0.05, 10.0, seed), a.sample_rate)
+    });
+    let plain = score_corpus_copy(&room, None);
+    let dry = score_corpus_copy_with(
+        &room,
+        None,
+        &AnalyzeOptions {
+            dereverb: true,
+            ..opts100()
+        },
+    );
+    println!(
+        "in a room: {}\n  dereverberated: {}",
+        plain.show(),
+        dry.show()
+    );
+    assert!(
+        plain.closure() < 85.0,
+        "the room takes closures: {}",
+        plain.show()
+    );
+    assert!(
+        dry.closure() >= plain.closure() + 3.0,
+        "{}\n{}",
+        plain.show(),
+        dry.show()
+    );
+    assert!(
+        dry.vowel() >= plain.vowel() - 1.0,
+        "{}\n{}",
+        plain.show(),
+        dry.show()
+    );
+    assert!(
+        dry.false_closed() <= plain.false_closed() + 1.0,
+        "{}",
+        dry.show()
+    );
+    let _ = std::fs::remove_dir_all(&room);
 }

@@ -30,6 +30,8 @@ pub struct AlignOptions {
     /// Warp the front end to the voice first (vocal-tract-length normalisation; default on).
     /// Off, the features are exactly Julius's.
     pub vtln: bool,
+    /// Take the room's late reverberation out first ([`super::dereverb`]; default off).
+    pub dereverb: bool,
     /// Log penalty of a pause between words where the transcript marks none.
     pub pause_penalty: f32,
     /// Time of a boundary at frame `f`: `f · shift + offset_ms`. Julius's kit writes 12.5 ms (the
@@ -45,6 +47,7 @@ impl Default for AlignOptions {
     fn default() -> Self {
         Self {
             vtln: true,
+            dereverb: false,
             search: SearchOptions::default(),
             pause_penalty: -10.0,
             offset_ms: DEFAULT_OFFSET_MS,

@@ -26,6 +26,8 @@ pub struct LoopOptions {
     /// Warp the front end to the voice first (vocal-tract-length normalisation; default on).
     /// Off, the features are exactly Julius's.
     pub vtln: bool,
+    /// Take the room's late reverberation out first ([`super::dereverb`]; default off).
+    pub dereverb: bool,
     /// Log penalty paid on entering any phone.
     pub insertion_penalty: f32,
     /// Extra log penalty for entering a consonant (they are short and easily inserted).
@@ -43,6 +45,7 @@ impl Default for LoopOptions {
     fn default() -> Self {
         Self {
             vtln: true,
+            dereverb: false,
             search: SearchOptions { beam: 120.0 },
             insertion_penalty: -6.0,
             consonant_penalty: -2.0,

@@ -18,8 +18,14 @@ use std::borrow::Cow;
 
 /// The model's features for `audio` after level normalisation and resampling to the model's
 /// rate.
-/// `vtln` warps the front end to the voice ([`super::vtln`]); off, the features are Julius's.
-pub fn features(model: &AcousticModel, audio: &Audio, vtln: bool) -> Result<Features> {
+/// `vtln` warps the front end to the voice ([`super::vtln`]); `dereverb` takes the room's late
+/// reverberation out first ([`super::dereverb`]); both off, the features are Julius's.
+pub fn features(
+    model: &AcousticModel,
+    audio: &Audio,
+    vtln: bool,
+    dereverb: bool,
+) -> Result<Features> {
     let rate = model.conditions.sample_rate;
     // Audio at the model's rate is borrowed and copied only if its level changes: audio the
     // pipeline already normalised is read in place, with no copy of the whole signal.
@@ -29,6 +35,11 @@ pub fn features(model: &AcousticModel, audio: &Audio, vtln: bool) -> Result<Feat
         Cow::Owned(audio.resampled(rate)?.samples)
     };
     normalise_level(&mut samples);
+    if dereverb {
+        let mut room = super::dereverb::Estimator::new(rate);
+        room.push(&samples);
+        samples = Cow::Owned(room.finish().apply(&samples));
+    }
 
     let warp = if vtln {
         super::vtln::estimate(model, &samples)?
@@ -165,7 +176,7 @@ pub fn align(
     opts: &AlignOptions,
     source: &str,
 ) -> Result<PhoneAlignment> {
-    let f = features(model, audio, opts.vtln)?;
+    let f = features(model, audio, opts.vtln, opts.dereverb)?;
     let mut phones = align_features(
         model,
         &f.data,
@@ -189,7 +200,7 @@ pub fn recognize(
     opts: &LoopOptions,
     source: &str,
 ) -> Result<PhoneAlignment> {
-    let f = features(model, audio, opts.vtln)?;
+    let f = features(model, audio, opts.vtln, opts.dereverb)?;
     let mut phones = decode_features(model, &f.data, f.dim, audio.duration_s(), opts, source)?;
     phones.warnings.splice(
         0..0,

@@ -11,11 +11,12 @@
 //! 2. the offset out: the level ([`recognize::normalise_level`]'s two steps at the file's rate);
 //! 3. levelled and resampled to the model's rate: the mean there, and 4. the level there (the
 //!    model's own [`recognize::normalise_level`], which [`recognize::features`] applies to audio
-//!    in memory);
+//!    in memory); 4b. with `dereverb`, the room's filters ([`dereverb::Estimator`]) over the
+//!    levelled model-rate signal, which passes 5 and 6 then hear through them;
 //! 5. the middle of the recording at the model's rate, for the voice's warp ([`vtln`]);
 //! 6. everything: the acoustic track at the file's rate and the model's static features.
 //!
-//! Passes 3–5 run only when the acoustic model is needed (a transcript or the phone loop), and
+//! Passes 3–5 (and 4b) run only when the acoustic model is needed (a transcript or the phone loop), and
 //! 2 only with the level normalised. Reading a WAV again costs little next to the analyses
 //! (a few ms a minute); a compressed file is decoded once a pass.
 
@@ -25,7 +26,7 @@ use crate::acoustic::{AcousticBuilder, AcousticOptions};
 use crate::am::mfcc::{Features, Frontend, LevelMeter};
 use crate::am::model::AcousticModel;
 use crate::am::recognize::{DcMeter, Levelling, gain_step, narrow_band};
-use crate::am::vtln;
+use crate::am::{dereverb, vtln};
 use crate::audio::{AudioReader, StreamResampler, audio_err};
 use crate::julius::{ZeroRun, ZeroRunFinder};
 use crate::track::Track;
@@ -55,6 +56,8 @@ pub(super) struct Wanted<'a> {
     pub zero_runs: bool,
     /// The model's features, warped to the voice or not.
     pub model: Option<(&'a AcousticModel, bool)>,
+    /// Dereverberate what the model hears ([`dereverb`]).
+    pub dereverb: bool,
 }
 
 /// Pass 1: the samples as read.
@@ -153,8 +156,19 @@ pub(super) fn read(path: &Path, want: &Wanted<'_>) -> Result<Read> {
                 true
             })?;
             level.gain = gain_step(meter.gain());
+            // 4b. The room's filters, on the levelled signal the model hears.
+            let filters = if want.dereverb {
+                let mut est = dereverb::Estimator::new(to.0);
+                pass(path, file, Some((to.0, level)), |_, m| {
+                    est.push(m);
+                    true
+                })?;
+                Some(est.finish())
+            } else {
+                None
+            };
             let warp = if warp {
-                let excerpt = middle(path, file, (to.0, level), model_dc.len())?;
+                let excerpt = middle(path, file, (to.0, level), model_dc.len(), filters.as_ref())?;
                 vtln::estimate(model, &excerpt)?
             } else {
                 1.0
@@ -162,11 +176,18 @@ pub(super) fn read(path: &Path, want: &Wanted<'_>) -> Result<Read> {
             log::info!("vocal-tract-length warp {warp:.2}");
             let fe = Frontend::new(&model.conditions)?.with_warp(warp)?;
             let mut statics = fe.statics_builder();
+            let mut room = filters.as_ref().map(dereverb::Filters::stream);
             pass(path, file, Some((to.0, level)), |b, m| {
                 acoustic.push(b);
-                statics.push(m);
+                match room.as_mut() {
+                    Some(r) => statics.push(&r.push(m)),
+                    None => statics.push(m),
+                }
                 true
             })?;
+            if let Some(r) = room {
+                statics.push(&r.finish());
+            }
             let st = statics.finish();
             Some(fe.finish(st))
         }
@@ -180,24 +201,33 @@ pub(super) fn read(path: &Path, want: &Wanted<'_>) -> Result<Read> {
 }
 
 /// The part of the model-rate signal that [`vtln::estimate`] searches ([`vtln::excerpt`]),
-/// read up to its end and no further.
+/// read up to its end and no further (dereverberated with `room`'s filters when given).
 fn middle(
     path: &Path,
     file: Levelling,
     to: (u32, Levelling),
     model_len: usize,
+    room: Option<&dereverb::Filters>,
 ) -> Result<Vec<f32>> {
     let std::ops::Range { start, end } = vtln::excerpt(model_len, to.0);
     let mut out = Vec::with_capacity(end - start);
     let mut at = 0usize;
-    pass(path, file, Some(to), |_, m| {
+    let mut take = |m: &[f32]| {
         let (from, to) = (start.max(at), end.min(at + m.len()));
         if from < to {
             out.extend_from_slice(&m[from - at..to - at]);
         }
         at += m.len();
         at < end
+    };
+    let mut stream = room.map(dereverb::Filters::stream);
+    pass(path, file, Some(to), |_, m| match stream.as_mut() {
+        Some(d) => take(&d.push(m)),
+        None => take(m),
     })?;
+    if let Some(d) = stream {
+        take(&d.finish());
+    }
     Ok(out)
 }
 
@@ -316,6 +346,7 @@ mod tests {
                 normalise_level: true,
                 zero_runs: false,
                 model: Some((model, true)),
+                dereverb: true,
             },
         )
         .expect("passes");
@@ -325,7 +356,7 @@ mod tests {
         recognize::normalise_level(&mut s);
         audio.samples = s.into_owned();
         let acoustic = crate::acoustic::analyze_acoustic(&audio, &opts).expect("acoustic");
-        let features = recognize::features(model, &audio, true).expect("features");
+        let features = recognize::features(model, &audio, true, true).expect("features");
 
         assert_eq!(read.duration_s, audio.duration_s());
         assert_eq!(read.acoustic, acoustic);
