@@ -62,11 +62,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     let (t_front, feats) = median_time(|| recognize::features(model, &audio, false, false));
     let feats = feats?;
-    let (t_room, _) = median_time(|| {
-        let mut room = dereverb::Estimator::new(audio.sample_rate);
-        room.push(&audio.samples);
-        room.finish().apply(&audio.samples)
-    });
+    let (t_room, _) = median_time(|| dereverb::dereverberate(&audio.samples, audio.sample_rate));
     let (t_warp, warp) = median_time(|| vtln::estimate(model, &audio.samples));
     let warp = warp?;
     let (t_align, al) = median_time(|| {

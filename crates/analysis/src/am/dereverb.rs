@@ -274,6 +274,14 @@ fn solve(r: &[Complex64; TAPS * TAPS], p: &[Complex64; TAPS]) -> Option<[Complex
     g.iter().all(|v| v.is_finite()).then_some(g)
 }
 
+/// Both passes over a signal at `rate` Hz held whole: what [`Estimator`] and
+/// [`Filters::stream`] give block by block.
+pub fn dereverberate(x: &[f32], rate: u32) -> Vec<f32> {
+    let mut room = Estimator::new(rate);
+    room.push(x);
+    room.finish().apply(x)
+}
+
 /// One complex filter of [`TAPS`] per frequency bin, for frames of `n` samples.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Filters {

@@ -36,9 +36,7 @@ pub fn features(
     };
     normalise_level(&mut samples);
     if dereverb {
-        let mut room = super::dereverb::Estimator::new(rate);
-        room.push(&samples);
-        samples = Cow::Owned(room.finish().apply(&samples));
+        samples = Cow::Owned(super::dereverb::dereverberate(&samples, rate));
     }
 
     let warp = if vtln {

@@ -16,9 +16,9 @@
 //! 5. the middle of the recording at the model's rate, for the voice's warp ([`vtln`]);
 //! 6. everything: the acoustic track at the file's rate and the model's static features.
 //!
-//! Passes 3–5 (and 4b) run only when the acoustic model is needed (a transcript or the phone loop), and
-//! 2 only with the level normalised. Reading a WAV again costs little next to the analyses
-//! (a few ms a minute); a compressed file is decoded once a pass.
+//! Passes 3–5 (and 4b) run only when the acoustic model is needed (a transcript or the phone
+//! loop), and 2 only with the level normalised. Reading a WAV again costs little next to the
+//! analyses (a few ms a minute); a compressed file is decoded once a pass.
 
 use super::JULIUS_RATE;
 use crate::Result;
